@@ -15,6 +15,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 os.environ.setdefault("ROS_LOG_DIR", str(ROOT / "build" / "ros-log"))
+os.environ.setdefault("RAILWIND_CACHE_DIR", str(ROOT / "build" / "cache"))  # aero pieces (physics/aero.py)
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 if "ROS_DOMAIN_ID" not in os.environ:
     os.environ["ROS_DOMAIN_ID"] = str(random.Random(os.getpid()).randint(10, 200))

@@ -29,6 +29,8 @@ def test_every_benchmark_at_smallest_size_fills_every_row(tmp_path):
     names = {r["name"] for r in rows}
     assert names >= REQUIRED, sorted(REQUIRED - names)
     assert any(n.startswith("load_") for n in names)
+    assert any(n.startswith("load_") and n.endswith("_wayside_lag_p99") for n in names)  # issue 14, item 4
+    assert any(n.startswith("replay_x") and n.endswith("_loss") for n in names)
     assert {r["benchmark"] for r in rows} == set(suite.BENCHMARKS)  # every benchmark gave rows
     for r in rows:
         for key in ("ours", "baseline", "ratio"):
@@ -112,3 +114,28 @@ def test_stat_and_row_checks():
         Stat.of([math.nan], "x")
     with pytest.raises(BenchError, match="ratio"):
         Row("r", 1.0, 0.0, unit="s", goal="-", met=None).check()
+
+
+def test_drop_counters_are_read_from_the_keys_the_nodes_publish():
+    """The load and replay benches read the nodes' own counters; a renamed key is an error, never a 0
+    (the 100-site load once reported all 180,000 offered readings as dropped: it read ``accepted``
+    after the ingest node had renamed it ``accepted_count``)."""
+    from types import SimpleNamespace
+
+    from railwind_ros.bench.graph import _diag_rejected, _diag_total
+
+    def st(name, values):  # a DiagnosticStatus as the bench sees it: values as strings
+        return SimpleNamespace(values=[SimpleNamespace(key=k, value=str(v)) for k, v in values.items()])
+
+    latest = {"railwind ingest: s000/a0": st("a", {"accepted_per_s": 10.0, "accepted_count": 600,
+                                                    "rejected_rate_count": 2, "rejected_rate_per_s": 0.1,
+                                                    "udp_datagrams_count": 7}),
+              "railwind ingest: s000/a1": st("b", {"accepted_count": 598}),
+              "railwind ingest: transport": st("c", {"lost_total": 0})}
+    assert _diag_total(latest, "railwind ingest: s", "accepted_count") == 1198
+    assert _diag_rejected(latest, "railwind ingest: s000/") == 2
+    assert _diag_total(latest, "railwind ingest: transport", "lost_total") == 0
+    with pytest.raises(BenchError, match="lack the counter 'accepted'"):
+        _diag_total(latest, "railwind ingest: s", "accepted")
+    with pytest.raises(BenchError, match="no diagnostics status"):
+        _diag_total(latest, "railwind gust: readings", "received_count")

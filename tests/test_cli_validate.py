@@ -37,7 +37,11 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> tuple[int, dict[str, Any], 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         code = main(["validate", "--quick", "--out", str(out), "--no-progress", "--json"])
-    return code, json.loads(buf.getvalue()), out
+    return code, json.loads(buf.getvalue(), parse_constant=_not_strict), out
+
+
+def _not_strict(c: str) -> None:
+    pytest.fail(f"validate --json printed {c}: not strict JSON (NaN and infinities must be null)")
 
 
 def _rows(doc: dict[str, Any], group: str, contains: str = "") -> list[dict[str, Any]]:
@@ -51,7 +55,7 @@ def test_exit_status_is_non_zero_exactly_when_a_checked_number_fails(run) -> Non
     failed = [r for r in doc["rows"] if r["passed"] is False]
     assert doc["failed"] == len(failed)
     assert code == (1 if failed else 0)
-    saved = json.loads((out / "validate.json").read_text())
+    saved = json.loads((out / "validate.json").read_text(), parse_constant=_not_strict)
     assert saved["rows"] == doc["rows"]
 
 

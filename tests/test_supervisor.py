@@ -67,6 +67,81 @@ def test_isolated_sites_get_their_own_ingest_gust_and_predictor_and_ros_args_rea
     assert "site_files:=[field-test,tunnel-exit]" in warning and "__ns:=/tunnel_exit" not in warning
 
 
+def test_wayside_option_makes_ingest_and_gust_one_process_per_site() -> None:
+    import argparse
+
+    from railwind_ros.commands.launch import LaunchError, node_command, units
+
+    base = dict(without=None, site=["field-test", "tunnel-exit"], params=None, policy=None, use_sim_time=False,
+                log_level="warn", ros_args=None, wayside=True)
+    assert [u.label for u in units(argparse.Namespace(isolate_sites=False, **base))] == [
+        "wayside", "trains", "predictor", "warning"]
+    us = units(argparse.Namespace(isolate_sites=True, **base))
+    assert sorted(u.label for u in us) == sorted(["field_test/wayside", "tunnel_exit/wayside", "trains",
+                                                  "field_test/predictor", "tunnel_exit/predictor", "warning"])
+    cmd = node_command("wayside", argparse.Namespace(isolate_sites=True, **base),
+                       next(u for u in us if u.label == "tunnel_exit/wayside"))
+    assert cmd[2] == "railwind_ros.nodes.wayside" and "site_files:=[tunnel-exit]" in cmd
+    with pytest.raises(LaunchError, match="--wayside"):
+        units(argparse.Namespace(isolate_sites=False, **(base | {"without": ["gust"]})))
+
+
+@pytest.mark.ros
+def test_launch_wayside_carries_the_wind_from_udp_to_a_warning(tmp_path: Path) -> None:
+    """`railwind launch --wayside`: one wayside process instead of ingest and gust, and a storm sent
+    as NMEA over loopback UDP still ends in a RESTRICT or STOP for a reported train."""
+    import rclpy
+    from railwind_msgs.msg import TrainApproach, WheelUnloadingWarning
+
+    from railwind_ros.nodes.common import ALERT_QOS
+    from railwind_ros.nodes.secure import secure_publisher
+    from railwind_ros.nodes.trains import APPROACH_TOPIC, TRAINS_QOS
+
+    ports = _free_ports(3)
+    site = _site(tmp_path, "windy", ports)
+    log = (tmp_path / "launch.log").open("w+")
+    launch = subprocess.Popen([sys.executable, "-m", "railwind_ros.cli", "launch", "--wayside", "--site", str(site),
+                               "--log-level", "warn"], stderr=log)
+    feed = Feed(ports, 35.0)
+    rclpy.init()
+    node = rclpy.create_node("test_launch_wayside")
+    got: dict[str, WheelUnloadingWarning] = {}
+    node.create_subscription(WheelUnloadingWarning, "/railwind/alerts", lambda m: got.__setitem__(m.train_id, m),
+                             ALERT_QOS)
+    trains = secure_publisher(node, TrainApproach, APPROACH_TOPIC, TRAINS_QOS)
+
+    def spin_until(cond, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if cond():
+                return True
+        return cond()
+
+    try:
+        assert spin_until(lambda: trains.get_subscription_count() >= 1
+                          and node.count_publishers("/windy/wind/gust") >= 1, 60), Path(log.name).read_text()
+        assert len(_pids("railwind_ros.nodes.wayside")) == 1
+        assert not _pids("railwind_ros.nodes.ingest") and not _pids("railwind_ros.nodes.gust")
+        feed.start()
+        m = TrainApproach(train_id="W1", vehicle_type="e233", site_id="windy", speed_mps=100 / 3.6, eta_s=120.0,
+                          direction=TrainApproach.DIRECTION_UP)
+        m.header.stamp = node.get_clock().now().to_msg()
+        trains.publish(m)
+        ok = lambda: "W1" in got and not got["W1"].fail_safe and got["W1"].level >= WheelUnloadingWarning.RESTRICT  # noqa: E731
+        assert spin_until(ok, 60), {k: (v.level, v.fail_safe, v.reason) for k, v in got.items()}
+    finally:
+        feed.stop = True
+        node.destroy_node()
+        rclpy.try_shutdown()
+        launch.send_signal(signal.SIGINT)
+        try:
+            launch.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            launch.kill()
+        log.close()
+
+
 def _free_ports(n: int) -> list[int]:
     socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
     for s in socks:

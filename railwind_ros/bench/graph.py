@@ -33,6 +33,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from railwind_ros.bench import BenchError
+
 SITE = """site_id: {sid}
 kind: open_line
 ground: flat
@@ -297,6 +299,27 @@ def _diag_values(latest: dict[str, Any], prefix: str) -> list[dict[str, str]]:
     return [{kv.key: kv.value for kv in st.values} for name, st in latest.items() if name.startswith(prefix)]
 
 
+def _diag_total(latest: dict[str, Any], prefix: str, key: str) -> int:
+    """The sum of the counter ``key`` over the latest statuses named ``prefix...``.
+
+    Every such status must carry the key: a counter renamed in a node (``accepted`` became
+    ``accepted_count``) is a :class:`BenchError`, never a silent 0 (which once reported every
+    offered reading of the 100-site load as dropped)."""
+    vals = _diag_values(latest, prefix)
+    if not vals:
+        raise BenchError(f"no diagnostics status named {prefix!r}... arrived (is the node up?)")
+    lacking = [v for v in vals if key not in v]
+    if lacking:
+        raise BenchError(f"diagnostics {prefix!r}... lack the counter {key!r} (keys: {', '.join(sorted(lacking[0]))})")
+    return sum(int(float(v[key])) for v in vals)
+
+
+def _diag_rejected(latest: dict[str, Any], prefix: str) -> int:
+    """Rejected samples (every ``rejected_<reason>_count``) over the statuses named ``prefix...``."""
+    return sum(int(float(x)) for v in _diag_values(latest, prefix) for k, x in v.items()
+               if k.startswith("rejected_") and k.endswith("_count"))
+
+
 def load(sites: int = 100, sensors: int = 3, rate_hz: float = 10.0, duration_s: float = 20.0,
          *, baseline: bool = True, wayside: bool = True) -> dict[str, Any]:
     """Sustained load, through railwind's ingest and gust and (``baseline``) through two bare relay
@@ -314,6 +337,7 @@ def load(sites: int = 100, sensors: int = 3, rate_hz: float = 10.0, duration_s: 
                 "estimates_received",
                 "lag_median_s",
                 "lag_p99_s",
+                "lag_max_by_5s",
                 "cpu_share_ingest",
                 "cpu_share_gust",
                 "cpu_us_per_reading_ingest",
@@ -336,6 +360,7 @@ def load(sites: int = 100, sensors: int = 3, rate_hz: float = 10.0, duration_s: 
                 "estimates_received",
                 "lag_median_s",
                 "lag_p99_s",
+                "lag_max_by_5s",
                 "cpu_share_ingest",
                 "cpu_us_per_reading_ingest",
                 "drops",
@@ -400,12 +425,14 @@ def _load(sites: int, sensors: int, rate_hz: float, duration_s: float, *, bare: 
         node = rclpy.create_node("bench_load_monitor")
         ex = make_executor("events")
         ex.add_node(node)
-        got: dict[str, Any] = {"n": 0, "lag": []}
+        got: dict[str, Any] = {"n": 0, "lag": [], "at": []}
         diag: dict[str, Any] = {}
 
         def on_gust(m: GustEstimate) -> None:
             got["n"] += 1
-            got["lag"].append(time.time() - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
+            now = time.time()
+            got["lag"].append(now - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9))
+            got["at"].append(now)
 
         def on_diag(a: DiagnosticArray) -> None:
             for st in a.status:
@@ -464,14 +491,21 @@ def _load(sites: int, sensors: int, rate_hz: float, duration_s: float, *, bare: 
     import numpy as np
 
     lag = np.asarray(got["lag"]) if got["lag"] else np.array([math.nan])
+    # the largest lag of every 5 s of arrivals: a start-up transient and a sustained backlog look different
+    at = np.asarray(got["at"]) - (got["at"][0] if got["at"] else 0.0)
+    lag_max_by_5s = [round(float(lag[(at >= t0) & (at < t0 + 5.0)].max()), 3)
+                     for t0 in np.arange(0.0, float(at.max()) + 5.0, 5.0) if ((at >= t0) & (at < t0 + 5.0)).any()] \
+        if at.size else []
     tail = lag[-sites:]
-    accepted = sum(int(v.get("accepted", 0)) for v in _diag_values(diag, "railwind ingest: s"))
-    received = sum(int(v.get("received", 0)) for v in _diag_values(diag, "railwind gust: readings"))
-    lost_ingest = sum(int(v.get("lost_total", 0)) for v in _diag_values(diag, "railwind ingest: transport"))
-    lost_gust = sum(int(v.get("lost_total", 0)) for v in _diag_values(diag, "railwind gust: transport"))
     estimates_missing = max(0, expected - sites - got["n"])
     if bare:  # no diagnostics from the stand-ins
         accepted = received = int(offered)
+        lost_ingest = lost_gust = 0
+    else:
+        accepted = _diag_total(diag, "railwind ingest: s", "accepted_count")
+        received = _diag_total(diag, "railwind gust: readings", "received_count")
+        lost_ingest = _diag_total(diag, "railwind ingest: transport", "lost_total")
+        lost_gust = _diag_total(diag, "railwind gust: transport", "lost_total")
     drops = {
         "raw_to_ingest": int(offered) - accepted,  # lost or rejected on /<site>/wind/raw
         "ingest_to_gust": accepted - received,  # lost on /railwind/wind/readings
@@ -491,6 +525,7 @@ def _load(sites: int, sensors: int, rate_hz: float, duration_s: float, *, bare: 
         "lag_p99_s": float(np.percentile(lag, 99)),
         "backlog_lag_s_at_end": float(np.max(tail)),
         "drain_after_load_s": drain_s,
+        "lag_max_by_5s": lag_max_by_5s,
         "cpu_share_ingest": cpu["ingest"],
         "cpu_share_gust": cpu.get("gust", 0.0),
         "cpu_us_per_reading_ingest": cpu_per_reading_us["ingest"],
@@ -607,14 +642,13 @@ def _replay_once(bag: Path, site_name: str, rate: float, duration_s: float | Non
                     p.kill()
         state.cleanup()
     ingest = _diag_values(diag, f"railwind ingest: {site.site_id}/")
-    taken = sum(sum(int(v) for k, v in d.items() if k != "accepted") + int(d.get("accepted", 0)) for d in ingest)
-    accepted = sum(int(d.get("accepted", 0)) for d in ingest)
-    received = sum(int(d.get("received", 0)) for d in _diag_values(diag, "railwind gust: readings"))
-    lost = {
-        name.split(":")[0].removeprefix("railwind "): int({kv.key: kv.value for kv in st.values}.get("lost_total", 0))
-        for name, st in diag.items()
-        if name.endswith(": transport")
-    }
+    if not ingest:
+        raise BenchError(f"replay x{rate:g}: no ingest diagnostics for site {site.site_id} arrived")
+    accepted = _diag_total(diag, f"railwind ingest: {site.site_id}/", "accepted_count")
+    taken = accepted + _diag_rejected(diag, f"railwind ingest: {site.site_id}/")  # every sample ingest judged
+    received = _diag_total(diag, "railwind gust: readings", "received_count")
+    lost = {name.split(":")[0].removeprefix("railwind "): _diag_total(diag, name, "lost_total")
+            for name in diag if name.endswith(": transport")}
     raw_played = int(played.get("per_topic", {}).get(site.raw_topic, 0))
     data = [g for g in gusts if g[2] > 0]
     start = (data[0][0] if data else 0.0) + 3.0 + site.sensor_timeout_s

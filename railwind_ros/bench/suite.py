@@ -26,6 +26,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # graph: latency samples and rate, load sites and duration
 GRAPH_SIZES = {"smoke": (200, 50.0, 5, 3.0), "quick": (1000, 100.0, 100, 5.0), "full": (10_000, 200.0, 100, 60.0)}
+# graph: replay of the commuter bag through the launched graph, rates and bag seconds (None: all of it)
+REPLAY_SIZES: dict[str, tuple[tuple[float, ...], float | None]] = {
+    "smoke": ((400.0,), 600.0), "quick": ((200.0,), 1800.0), "full": ((100.0, 200.0, 400.0), None)}
 
 
 def _lazy(module: str, func: str = "rows") -> Callable[[str], list[Row]]:
@@ -74,17 +77,64 @@ def graph_rows(size: str = "quick") -> list[Row]:
         baseline_what=f"{len(node_rss)} x the median peak RSS of a bare relay process",
         detail={"per_node_mib": rss, "per_relay_mib": relay_rss}))
     load = graph.load(sites=sites, duration_s=duration_s)
+    rows += load_rows(load, sites, duration_s)
+    rates, bag_s = REPLAY_SIZES[size]
+    rows += replay_rows(graph.replay(rates=rates, duration_s=bag_s), bag_s)
+    return rows
+
+
+def load_rows(load: dict[str, Any], sites: int, duration_s: float) -> list[Row]:
+    """The many-site load (:func:`railwind_ros.bench.graph.load`) as rows: estimates delivered, and the
+    estimate lag p99 of the two-process graph and of the wayside process beside bare relays of the same
+    run. Met only with every estimate delivered, the lag p99 under 1 s and zero drops (issue 14)."""
     got, expected = load["estimates_received"], load["estimates_expected"]
     if not got:
         raise BenchError(f"graph load: no gust estimate came back from {sites} sites")
-    rows.append(Row(
+    case = f"{sites} sites x 3 anemometers x 10 Hz for {duration_s:g} s"
+    keys = ("lag_median_s", "lag_p99_s", "backlog_lag_s_at_end", "offered_rate_per_s", "cpu_share_ingest",
+            "cpu_share_gust", "drain_after_load_s", "drops", "drops_total", "load_average_1min_before_after")
+    rows = [Row(
         f"load_{sites}_sites", float(got), float(expected), unit="estimates",
-        goal="all estimates delivered (ratio 1) with lag p99 < 1 s",
-        met=bool(got >= expected - sites and load["lag_p99_s"] < 1.0),
-        what=f"gust estimates from {sites} sites x 3 anemometers x 10 Hz for {duration_s:g} s (one ingest, one gust)",
+        goal="all estimates delivered (ratio 1), lag p99 < 1 s, zero drops",
+        met=bool(got >= expected - sites and load["lag_p99_s"] < 1.0 and load["drops_total"] == 0),
+        what=f"gust estimates from {case} (one ingest, one gust process)",
         baseline_what="estimates the offered readings must produce (2 per site-second)",
-        detail={k: load[k] for k in ("lag_median_s", "lag_p99_s", "backlog_lag_s_at_end", "offered_rate_per_s",
-                                      "cpu_share_ingest", "cpu_share_gust", "drain_after_load_s")}))
+        detail={k: load[k] for k in keys})]
+    bare = load.get("bare_relays")
+    if bare:
+        variants = [("", load, "one ingest, one gust process")]
+        if "wayside_process" in load:
+            variants.append(("_wayside", load["wayside_process"], "ingest and gust in one wayside process"))
+        for suffix, v, how in variants:
+            rows.append(Row(
+                f"load_{sites}_sites{suffix}_lag_p99", v["lag_p99_s"], bare["lag_p99_s"], unit="s",
+                goal="< 1 s with zero drops", met=bool(v["lag_p99_s"] < 1.0 and v["drops_total"] == 0),
+                what=f"99th-percentile lag of the gust estimates, {case} ({how})",
+                baseline_what="the same load through two bare typed relay processes, same run",
+                detail={"lag_median_s": v["lag_median_s"], "baseline_lag_median_s": bare["lag_median_s"],
+                        "drops": v["drops"], "drops_total": v["drops_total"],
+                        "estimates_received": v["estimates_received"],
+                        "cpu_share_ingest": v["cpu_share_ingest"], "cpu_share_gust": v.get("cpu_share_gust", 0.0)}))
+    return rows
+
+
+def replay_rows(replay: dict[str, Any], bag_s: float | None) -> list[Row]:
+    """Replay loss (:func:`railwind_ros.bench.graph.replay`): readings the gust node received against
+    readings played, per rate; met when lossless (no reading lost on either hop, no DDS loss, no
+    DEGRADED estimate after start-up)."""
+    rows = []
+    for r in (v for k, v in replay.items() if k.startswith("x") and isinstance(v, dict)):
+        if not r["readings_played"]:
+            raise BenchError(f"graph replay x{r['rate']:g}: the player played no reading")
+        rows.append(Row(
+            f"replay_x{r['rate']:g}_loss", float(r["readings_received_by_gust"]), float(r["readings_played"]),
+            unit="readings", goal="lossless: ratio 1, no DDS loss, 0 DEGRADED after start-up", met=bool(r["lossless"]),
+            what=f"commuter bag ({'all' if bag_s is None else f'{bag_s:g} s'}) through the launched graph at "
+                 f"x{r['rate']:g}: readings received by gust",
+            baseline_what="anemometer readings played",
+            detail={k: r[k] for k in ("wall_s", "rate_achieved", "readings_taken_by_ingest", "readings_accepted",
+                                      "lost_raw_to_ingest", "lost_ingest_to_gust", "dds_lost_per_node",
+                                      "degraded_after_startup", "invalid", "load_average_1min_before_after")}))
     return rows
 
 

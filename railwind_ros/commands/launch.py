@@ -15,6 +15,11 @@ whole graph with status 2 (fix the configuration); later, only that node is give
 so a node that cannot be kept up takes down the protection of its own site only, and the other
 sites keep running normally. trains and warning serve every site.
 
+``--wayside`` runs ingest and gust as one ``wayside`` process (``railwind_ros/nodes/wayside.py``: the
+same two nodes, readings handed over in memory instead of over DDS), for many sites on one
+machine: at 100 sites x 3 anemometers x 10 Hz on 2 cores it is what keeps the estimate lag p99
+under 1 s (``railwind bench graph``). Both nodes are supervised as one: a crash restarts both.
+
 Everything after ``--ros-args`` is passed to every node (namespace, remaps, parameters, log level);
 prefix a parameter with a node name to set it on one node only:
 ``railwind launch --ros-args -p warning:prediction_timeout_s:=2.0``.
@@ -40,8 +45,8 @@ from railwind_ros.commands._args import integer, quantity
 from railwind_ros.errors import RailwindError
 
 NODES = ("ingest", "gust", "trains", "predictor", "warning")
-#: Nodes that ``--isolate-sites`` runs once per site.
-PER_SITE = ("ingest", "gust", "predictor")
+#: Nodes that ``--isolate-sites`` runs once per site (``wayside``: ingest and gust in one process).
+PER_SITE = ("ingest", "gust", "wayside", "predictor")
 #: Exit status of a node that refused its configuration (railwind_ros/nodes/common.py: run_node).
 CONFIG_ERROR = 2
 
@@ -95,6 +100,10 @@ def _site_arg(s: str) -> str:
 def units(args: argparse.Namespace) -> list[Unit]:
     """The processes to start."""
     names = [n for n in NODES if n not in (args.without or [])]
+    if getattr(args, "wayside", False):
+        if "ingest" not in names or "gust" not in names:
+            raise LaunchError("--wayside runs ingest and gust together: it cannot go with --without ingest or gust")
+        names = ["wayside" if n == "ingest" else n for n in names if n != "gust"]
     if not getattr(args, "isolate_sites", False):
         return [Unit(n) for n in names]
     from railwind_ros.monitoring.site import load_site
@@ -244,8 +253,9 @@ def _run(args: argparse.Namespace) -> int:
         raise LaunchError(f"{args.params}: no such params file")
     if args.max_restarts < 0 or not 0 < args.restart_window < 1e6:
         raise LaunchError("--max-restarts must be >= 0 and --restart-window in (0, 1e6) s")
-    if args.single_process and args.isolate_sites:
-        raise LaunchError("--isolate-sites needs one process per node (not --single-process)")
+    if args.single_process and (args.isolate_sites or args.wayside):
+        raise LaunchError(f"{'--isolate-sites' if args.isolate_sites else '--wayside'} needs one process per node "
+                          "(not --single-process)")
     if args.isolate_sites and not args.site:
         # the per-site processes are made from --site; sites only in a params file would be served
         # by trains and warning but by no ingest/gust/predictor
@@ -288,6 +298,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--isolate-sites",
         action="store_true",
         help="one ingest, gust and predictor process per site (needs --site), so a failing node affects one site",
+    )
+    p.add_argument(
+        "--wayside",
+        action="store_true",
+        help="ingest and gust in one process (readings in memory, no DDS hop): for many sites on one machine",
     )
     p.add_argument(
         "--max-restarts",

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from railwind_ros.commands._args import integer
+from railwind_ros.commands._output import dumps
 from railwind_ros.commands._plot import save_figure
 from railwind_ros.errors import RailwindError
 
@@ -225,13 +226,13 @@ def _validate(args: argparse.Namespace) -> int:
     figures = write_figures(val, out_dir) if out_dir is not None else []
     if args.json:
         doc = val.to_dict() | {"figures": figures}
-        print(json.dumps(doc, default=float))
+        print(dumps(doc))
     else:
         print("\n".join(table_lines(val)))
         if figures:
             print("figures: " + ", ".join(figures))
     if out_dir is not None:
-        (out_dir / "validate.json").write_text(json.dumps(val.to_dict(), default=float, indent=1))
+        (out_dir / "validate.json").write_text(json.dumps(json.loads(dumps(val.to_dict())), indent=1))
     return 1 if val.failed else 0
 
 

@@ -13,27 +13,32 @@ height. The coefficient curves come from ``railwind_ros/data/aero/<vehicle>-<gro
     c_m: {values: [...], source: "..."}
 
 and are interpolated with a shape-preserving cubic (``scipy.interpolate.PchipInterpolator``),
-which is smooth, passes through every table point and never overshoots between them.
+which is smooth, passes through every table point and never overshoots between them. Its pieces
+(the cubic's coefficients on every table interval) are kept on disk by the table's content
+(``$RAILWIND_CACHE_DIR``, else ``$XDG_CACHE_HOME/railwind`` or ``~/.cache/railwind``), so a process that
+meets a table it has met before evaluates them with numpy and never imports ``scipy.interpolate``
+(about 0.5 s of a command's start-up, issue 16); an unwritable or damaged cache only costs that time.
 Wind from the left (``beta < 0``) mirrors the car: ``C_S`` and ``C_M`` change sign, ``C_L`` does
 not.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+from contextlib import suppress
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from railwind_ros.data import data_path
 from railwind_ros.errors import RailwindError
 from railwind_ros.physics.params import ParameterError, load_yaml, to_si
 
 if TYPE_CHECKING:
-    from pathlib import Path
-
     from numpy.typing import ArrayLike, NDArray
 
 #: Air density at 15 degC, 101.325 kPa [kg/m^3] (ISO 2533 standard atmosphere, sea level).
@@ -96,10 +101,7 @@ class AeroTable:
         for name in ("c_s", "c_l", "c_m"):
             if len(getattr(self, name)) != b.size:
                 raise AeroError(f"{self.vehicle}-{self.ground}: {name} and beta differ in length")
-        interps = tuple(
-            PchipInterpolator(b, np.asarray(getattr(self, k))) for k in ("c_s", "c_l", "c_m")
-        )
-        object.__setattr__(self, "_interp", interps)
+        object.__setattr__(self, "_pieces", pchip_pieces(self.beta_rad, (self.c_s, self.c_l, self.c_m)))
 
     @classmethod
     def from_file(cls, path: str | Path) -> AeroTable:
@@ -173,8 +175,42 @@ class AeroTable:
                 f"[{math.degrees(lo):.1f}, {math.degrees(hi):.1f}] deg"
             )
         a = np.clip(a, lo, hi)
-        fs, fl, fm = self._interp  # type: ignore[attr-defined]
-        return sign * fs(a), fl(a), sign * fm(a)
+        x = np.asarray(self.beta_rad)
+        c = self._pieces  # type: ignore[attr-defined]
+        i = np.clip(np.searchsorted(x, a, side="right") - 1, 0, x.size - 2)
+        t = a - x[i]
+        cs, cl, cm = (((c[k, 0, i] * t + c[k, 1, i]) * t + c[k, 2, i]) * t + c[k, 3, i] for k in range(3))
+        return sign * cs, cl, sign * cm
+
+
+def _cache_dir() -> Path:
+    env = os.environ.get("RAILWIND_CACHE_DIR")
+    if env:
+        return Path(env)
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "railwind"
+
+
+def pchip_pieces(x: tuple[float, ...], curves: tuple[tuple[float, ...], ...]) -> NDArray[np.float64]:
+    """The pieces of ``scipy.interpolate.PchipInterpolator(x, y)`` for every ``y`` of ``curves``:
+    an array ``(len(curves), 4, len(x) - 1)``, ``[k, m, i]`` the coefficient of ``(beta - x[i])^(3 - m)``
+    of curve ``k`` on interval ``i`` (scipy's ``PPoly.c`` layout), from the disk cache when a process
+    computed them before (module docstring)."""
+    data = np.asarray((x, *curves), dtype=np.float64)
+    path = _cache_dir() / f"pchip-v1-{hashlib.sha256(data.tobytes()).hexdigest()[:32]}.npy"
+    shape = (len(curves), 4, len(x) - 1)
+    with suppress(OSError, ValueError):
+        got = np.load(path, allow_pickle=False)
+        if got.shape == shape and got.dtype == np.float64 and np.isfinite(got).all():
+            return got
+    from scipy.interpolate import PchipInterpolator
+
+    pieces = np.stack([PchipInterpolator(data[0], data[1 + k]).c for k in range(len(curves))])
+    with suppress(OSError):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npy")
+        np.save(tmp, pieces, allow_pickle=False)
+        os.replace(tmp, path)
+    return pieces
 
 
 def available_tables() -> list[str]:

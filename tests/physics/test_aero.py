@@ -98,3 +98,34 @@ def test_missing_table_and_bad_input_raise_clear_errors(tmp_path: Path) -> None:
     )
     with pytest.raises(ParameterError, match="angle"):
         AeroTable.from_file(bad)
+
+
+def test_pieces_from_the_disk_cache_are_scipys_pchip_and_a_bad_cache_is_recomputed(tmp_path: Path,
+                                                                                     monkeypatch) -> None:
+    """The coefficients come from scipy's PchipInterpolator the first time and from the cache after
+    (no ``scipy.interpolate`` import at start-up); both equal scipy at any angle, and a damaged or
+    unwritable cache only costs the computation."""
+    from scipy.interpolate import PchipInterpolator
+
+    from railwind_ros.physics import aero
+
+    monkeypatch.setenv("RAILWIND_CACHE_DIR", str(tmp_path / "cache"))
+    cold = AeroTable.load("e233", "flat")
+    files = list((tmp_path / "cache").glob("pchip-v1-*.npy"))
+    assert len(files) == 1
+    warm = AeroTable.load("e233", "flat")
+    b = np.asarray(cold.beta_rad)
+    a = np.random.default_rng(7).uniform(b[0], b[-1], 5000)
+    a[:b.size] = b  # the table points themselves
+    for t in (cold, warm):
+        got = t.coefficients(a)
+        for k, g in zip(("c_s", "c_l", "c_m"), got, strict=True):
+            np.testing.assert_allclose(g, PchipInterpolator(b, np.asarray(getattr(t, k)))(a), rtol=0, atol=1e-13)
+    files[0].write_bytes(b"\x93NUMPY garbage")  # damaged
+    np.testing.assert_array_equal(AeroTable.load("e233", "flat").coefficients(a)[0], cold.coefficients(a)[0])
+    assert np.load(files[0]).shape == (3, 4, b.size - 1)  # rewritten whole
+    (tmp_path / "ro").write_text("a file where the cache folder should be")
+    monkeypatch.setenv("RAILWIND_CACHE_DIR", str(tmp_path / "ro"))
+    np.testing.assert_array_equal(AeroTable.load("e233", "flat").coefficients(a)[2], cold.coefficients(a)[2])
+    other = aero.pchip_pieces((0.0, 1.0, 2.0), ((0.0, 1.0, 0.0),))
+    assert other.shape == (1, 4, 2)

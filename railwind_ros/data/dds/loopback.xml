@@ -7,6 +7,11 @@
   RAILWIND_NETWORK=open or FASTRTPS_DEFAULT_PROFILES_FILE names another profile.
   maxInitialPeersRange: discovery probes the ports of the first 32 participants of the domain on
   127.0.0.1 (a railwind graph with its tools is about 10).
+  heartbeatPeriod (every writer; Fast DDS's default is 3 s): a reliable sample lost on its way (a full
+  shared-memory port queue under load) is repaired only after the writer's next heartbeat. At 3 s that
+  repair wait was the whole p99 of the 100-site load, bare relay processes included (p99 2.78 s, median
+  0.13 s); at 100 ms the bare relays' p99 is 0.23 s, for 126 us of CPU per reading against 115 us
+  (railwind bench graph, load section, same machine).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -44,5 +49,10 @@
         </defaultUnicastLocatorList>
       </rtps>
     </participant>
+    <data_writer profile_name="railwind_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>
