@@ -199,7 +199,7 @@ def pchip_pieces(x: tuple[float, ...], curves: tuple[tuple[float, ...], ...]) ->
     path = _cache_dir() / f"pchip-v1-{hashlib.sha256(data.tobytes()).hexdigest()[:32]}.npy"
     shape = (len(curves), 4, len(x) - 1)
     with suppress(OSError, ValueError):
-        got = np.load(path, allow_pickle=False)
+        got: NDArray[np.float64] = np.load(path, allow_pickle=False)
         if got.shape == shape and got.dtype == np.float64 and np.isfinite(got).all():
             return got
     from scipy.interpolate import PchipInterpolator
