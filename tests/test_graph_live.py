@@ -188,7 +188,9 @@ def test_udp_nmea_and_trains_through_the_graph_to_operator_warnings(tmp_path: Pa
         assert spin_until(
             lambda: warnings["T2"].fail_safe and warnings["T2"].level >= WheelUnloadingWarning.RESTRICT, 10
         )
-        assert time.monotonic() - t_kill < 2.0 + 3.0
+        to_fail_safe = time.monotonic() - t_kill
+        print(f"\nsensor feed dead -> fail-safe RESTRICT after {to_fail_safe:.2f} s (sensor timeout 2 s)")
+        assert to_fail_safe < 2.0 + 3.0
         assert warnings["T2"].recommended_speed_limit_mps == pytest.approx(25 / 3.6)
         assert launch.poll() is None, "a node died"
     finally:

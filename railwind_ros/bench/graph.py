@@ -131,8 +131,10 @@ def _drive(node: Any, pub: Any, make: Any, n: int, rate_hz: float, recv: dict[in
     return sent
 
 
-def latency(n: int = 10_000, rate_hz: float = 200.0) -> dict[str, Any]:
-    """Median and p99 latency of the railwind chain and of a bare relay chain, same run."""
+def latency(n: int = 10_000, rate_hz: float = 200.0, *, extras: bool = True) -> dict[str, Any]:
+    """Median and p99 latency of the railwind chain and of a bare relay chain, same run; with
+    ``extras`` also a raw-bytes relay chain and the railwind chain with a wayside process (reported
+    beside, each about 15 s more)."""
     import rclpy
 
     __import__("railwind_ros.monitoring.security").monitoring.security.ensure_key_file(
@@ -160,7 +162,7 @@ def latency(n: int = 10_000, rate_hz: float = 200.0) -> dict[str, Any]:
                 m.header.stamp.sec = k
                 return m
 
-            for kind in ("typed", "raw"):
+            for kind in ("typed", "raw") if extras else ("typed",):
                 topics = [f"/bench/{kind}{i}" for i in range(5)]
                 relays = [subprocess.Popen([sys.executable, "-m", "railwind_ros.bench.graph", "relay", topics[i],
                                             topics[i + 1], kind], env=env) for i in range(4)]
@@ -191,8 +193,9 @@ def latency(n: int = 10_000, rate_hz: float = 200.0) -> dict[str, Any]:
             args = ["--ros-args", "-p", f"site_files:=[{site}]", "--log-level", "warn"]
             tail: tuple[tuple[str, list[str]], ...] = (("trains", []), ("predictor", []),
                     ("warning", ["-p", "publish_all:=true", "-p", "prediction_timeout_s:=30.0"]))
-            for variant, head in (("railwind_chain", (("ingest", ["-p", "udp:=false"]), ("gust", []))),
-                                  ("railwind_chain_wayside", (("wayside", ["-p", "udp:=false"]),))):
+            variants = (("railwind_chain", (("ingest", ["-p", "udp:=false"]), ("gust", []))),
+                        ("railwind_chain_wayside", (("wayside", ["-p", "udp:=false"]),)))
+            for variant, head in variants if extras else variants[:1]:
                 # each variant its own fresh warning journal: the second restored the first's train
                 # (same id, same stamps) and was matched as negative latencies
                 fresh = {**env, "RAILWIND_STATE_DIR": str(Path(tmp) / f"state-{variant}")}
@@ -204,11 +207,12 @@ def latency(n: int = 10_000, rate_hz: float = 200.0) -> dict[str, Any]:
     bare, ours = out["bare_chain_typed"], out["railwind_chain"]
     out["ratio_median"] = ours["median_us"] / bare["median_us"]
     out["ratio_p99"] = ours["p99_us"] / bare["p99_us"]
-    out["ratio_median_vs_raw_relays"] = ours["median_us"] / out["bare_chain_raw"]["median_us"]
-    out["ratio_p99_vs_raw_relays"] = ours["p99_us"] / out["bare_chain_raw"]["p99_us"]
-    way = out["railwind_chain_wayside"]
-    out["ratio_median_wayside"] = way["median_us"] / bare["median_us"]
-    out["ratio_p99_wayside"] = way["p99_us"] / bare["p99_us"]
+    if extras:
+        out["ratio_median_vs_raw_relays"] = ours["median_us"] / out["bare_chain_raw"]["median_us"]
+        out["ratio_p99_vs_raw_relays"] = ours["p99_us"] / out["bare_chain_raw"]["p99_us"]
+        way = out["railwind_chain_wayside"]
+        out["ratio_median_wayside"] = way["median_us"] / bare["median_us"]
+        out["ratio_p99_wayside"] = way["p99_us"] / bare["p99_us"]
     out["goal"] = ("median and p99 at most 1.5x the bare chain (4 hops of typed relays: take the message, "
                    "publish it on; the raw-bytes relay ratios are reported beside)")
     out["met"] = bool(out["ratio_median"] <= 1.5 and out["ratio_p99"] <= 1.5)

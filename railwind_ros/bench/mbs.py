@@ -17,7 +17,7 @@ from typing import Any
 from railwind_ros.bench import Row, Stat, timings
 
 # (ours repeats, baseline repeats, study baseline sample, study quick?)
-SIZES = {"smoke": (2, 1, 1, True), "quick": (3, 2, 3, True), "full": (5, 3, 6, False)}
+SIZES = {"smoke": (2, 1, 1, True), "quick": (3, 1, 3, True), "full": (5, 3, 6, False)}  # one solve_ivp run: ~15 s
 WORKERS = 2
 
 

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 ROOT = Path(__file__).resolve().parents[2]
 
 # graph: latency samples and rate, load sites and duration
-GRAPH_SIZES = {"smoke": (200, 50.0, 5, 3.0), "quick": (1000, 100.0, 100, 5.0), "full": (10_000, 200.0, 100, 60.0)}
+GRAPH_SIZES = {"smoke": (200, 50.0, 5, 3.0), "quick": (600, 100.0, 100, 5.0), "full": (10_000, 200.0, 100, 60.0)}
 # graph: replay of the commuter bag through the launched graph, rates and bag seconds (None: all of it)
 REPLAY_SIZES: dict[str, tuple[tuple[float, ...], float | None]] = {
     "smoke": ((400.0,), 600.0), "quick": ((200.0,), 1800.0), "full": ((100.0, 200.0, 400.0), None)}
@@ -48,7 +48,7 @@ def graph_rows(size: str = "quick") -> list[Row]:
     from railwind_ros.bench import graph
 
     n, rate_hz, sites, duration_s = GRAPH_SIZES[size]
-    lat = graph.latency(n=n, rate_hz=rate_hz)
+    lat = graph.latency(n=n, rate_hz=rate_hz, extras=size == "full")  # quick: the rows' chains only
     ours, bare = lat["railwind_chain"], lat["bare_chain_typed"]
     common: dict[str, Any] = {"baseline_what": "4 bare typed rclpy relay processes over the same 5 topics, same run",
               "detail": {"samples": ours["n"], "lost": ours.get("lost"),
