@@ -485,7 +485,8 @@ def _load(sites: int, sensors: int, rate_hz: float, duration_s: float, *, bare: 
             # CPU per reading, over the load and its drain: a cost that does not depend on how much
             # of the machine the nodes got (the share above does)
             cpu_per_reading_us = {nm: (_cpu_s(p.pid) - cpu0[nm]) / max(offered, 1) * 1e6 for nm, p in procs.items()}
-            wait(lambda: False, 2.5)  # two more diagnostics rounds, after the last reading
+            if not bare:  # the stand-ins publish no diagnostics
+                wait(lambda: False, 2.5)  # two more diagnostics rounds, after the last reading
             load_after = os.getloadavg()
         finally:
             ex.shutdown(timeout_sec=1.0)
@@ -626,8 +627,13 @@ def _replay_once(bag: Path, site_name: str, rate: float, duration_s: float | Non
         last, still_since, end = None, time.monotonic(), time.monotonic() + 60.0
         while time.monotonic() < end and time.monotonic() - still_since < 4.0:
             ex.spin_once(timeout_sec=0.05)
-            now = (len(gusts), *(tuple(kv.value for kv in st.values) for name, st in sorted(diag.items())
-                                 if name.startswith(("railwind ingest", "railwind gust"))))
+            # what the readings made: estimates from samples and the readings counted at each hop. Not
+            # the whole diagnostics (ages and rates change every round) nor every estimate (once the bag
+            # has ended the gust watchdog publishes an INVALID one every period): either kept this loop
+            # waiting its full 60 s
+            now = (sum(1 for g in gusts if g[2] > 0),
+                   *(tuple(kv.value for kv in st.values if kv.key in ("accepted_count", "received_count"))
+                     for name, st in sorted(diag.items()) if name.startswith(("railwind ingest", "railwind gust"))))
             if now != last:
                 last, still_since = now, time.monotonic()
         drain_s = time.monotonic() - wall0 - wall

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -25,7 +26,7 @@ if TYPE_CHECKING:
 ROOT = Path(__file__).resolve().parents[2]
 
 # graph: latency samples and rate, load sites and duration
-GRAPH_SIZES = {"smoke": (200, 50.0, 5, 3.0), "quick": (600, 100.0, 100, 5.0), "full": (10_000, 200.0, 100, 60.0)}
+GRAPH_SIZES = {"smoke": (200, 50.0, 5, 3.0), "quick": (400, 100.0, 100, 5.0), "full": (10_000, 200.0, 100, 60.0)}
 # graph: replay of the commuter bag through the launched graph, rates and bag seconds (None: all of it)
 REPLAY_SIZES: dict[str, tuple[tuple[float, ...], float | None]] = {
     "smoke": ((400.0,), 600.0), "quick": ((200.0,), 1800.0), "full": ((100.0, 200.0, 400.0), None)}
@@ -48,7 +49,13 @@ def graph_rows(size: str = "quick") -> list[Row]:
     from railwind_ros.bench import graph
 
     n, rate_hz, sites, duration_s = GRAPH_SIZES[size]
+    t0 = time.monotonic()
+
+    def step(what: str) -> None:  # the graph benchmark is the long one: say where it is
+        print(f"[bench graph] {what} done at {time.monotonic() - t0:.0f} s", file=sys.stderr, flush=True)
+
     lat = graph.latency(n=n, rate_hz=rate_hz, extras=size == "full")  # quick: the rows' chains only
+    step(f"latency ({n} samples per chain)")
     ours, bare = lat["railwind_chain"], lat["bare_chain_typed"]
     common: dict[str, Any] = {"baseline_what": "4 bare typed rclpy relay processes over the same 5 topics, same run",
               "detail": {"samples": ours["n"], "lost": ours.get("lost"),
@@ -77,9 +84,11 @@ def graph_rows(size: str = "quick") -> list[Row]:
         baseline_what=f"{len(node_rss)} x the median peak RSS of a bare relay process",
         detail={"per_node_mib": rss, "per_relay_mib": relay_rss}))
     load = graph.load(sites=sites, duration_s=duration_s)
+    step(f"load ({sites} sites x {duration_s:g} s: two processes, bare relays, wayside process)")
     rows += load_rows(load, sites, duration_s)
     rates, bag_s = REPLAY_SIZES[size]
     rows += replay_rows(graph.replay(rates=rates, duration_s=bag_s), bag_s)
+    step("replay")
     return rows
 
 
