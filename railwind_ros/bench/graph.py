@@ -193,8 +193,9 @@ def latency(n: int = 10_000, rate_hz: float = 200.0, *, extras: bool = True) -> 
             args = ["--ros-args", "-p", f"site_files:=[{site}]", "--log-level", "warn"]
             tail: tuple[tuple[str, list[str]], ...] = (("trains", []), ("predictor", []),
                     ("warning", ["-p", "publish_all:=true", "-p", "prediction_timeout_s:=30.0"]))
-            variants = (("railwind_chain", (("ingest", ["-p", "udp:=false"]), ("gust", []))),
-                        ("railwind_chain_wayside", (("wayside", ["-p", "udp:=false"]),)))
+            variants: tuple[tuple[str, tuple[tuple[str, list[str]], ...]], ...] = (
+                ("railwind_chain", (("ingest", ["-p", "udp:=false"]), ("gust", []))),
+                ("railwind_chain_wayside", (("wayside", ["-p", "udp:=false"]),)))
             for variant, head in variants if extras else variants[:1]:
                 # each variant its own fresh warning journal: the second restored the first's train
                 # (same id, same stamps) and was matched as negative latencies
