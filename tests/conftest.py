@@ -65,3 +65,22 @@ def _state_dir(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.Mon
     d = tmp_path_factory.mktemp("state")
     monkeypatch.setenv("RAILWIND_STATE_DIR", str(d))
     return d
+
+
+@pytest.fixture
+def spin_node():
+    """``spin_node(node, cond, timeout_s)``: spin ``node`` until ``cond()`` holds (True) or the time is
+    up (``cond()`` once more), for the tests that drive a live graph from an rclpy node."""
+    import time
+
+    def spin(node, cond, timeout_s: float) -> bool:
+        import rclpy
+
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if cond():
+                return True
+        return cond()
+
+    return spin

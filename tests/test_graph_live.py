@@ -79,7 +79,7 @@ class Feed(threading.Thread):
             time.sleep(max(0.0, t0 + 0.25 * i - time.monotonic()))
 
 
-def test_udp_nmea_and_trains_through_the_graph_to_operator_warnings(tmp_path: Path) -> None:
+def test_udp_nmea_and_trains_through_the_graph_to_operator_warnings(tmp_path: Path, spin_node) -> None:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from railwind_msgs.msg import TrainApproach, WheelUnloadingWarning
@@ -115,12 +115,7 @@ def test_udp_nmea_and_trains_through_the_graph_to_operator_warnings(tmp_path: Pa
     trains = secure_publisher(node, TrainApproach, APPROACH_TOPIC, TRAINS_QOS)
 
     def spin_until(cond, timeout: float) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if cond():
-                return True
-        return cond()
+        return spin_node(node, cond, timeout)
 
     try:
         assert spin_until(

@@ -87,7 +87,7 @@ def test_wayside_option_makes_ingest_and_gust_one_process_per_site() -> None:
 
 
 @pytest.mark.ros
-def test_launch_wayside_carries_the_wind_from_udp_to_a_warning(tmp_path: Path) -> None:
+def test_launch_wayside_carries_the_wind_from_udp_to_a_warning(tmp_path: Path, spin_node) -> None:
     """`railwind launch --wayside`: one wayside process instead of ingest and gust, and a storm sent
     as NMEA over loopback UDP still ends in a RESTRICT or STOP for a reported train."""
     import rclpy
@@ -111,12 +111,7 @@ def test_launch_wayside_carries_the_wind_from_udp_to_a_warning(tmp_path: Path) -
     trains = secure_publisher(node, TrainApproach, APPROACH_TOPIC, TRAINS_QOS)
 
     def spin_until(cond, timeout: float) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if cond():
-                return True
-        return cond()
+        return spin_node(node, cond, timeout)
 
     try:
         assert spin_until(lambda: trains.get_subscription_count() >= 1
@@ -218,7 +213,7 @@ def test_no_graph_running_watch_exits_non_zero() -> None:
 
 
 @pytest.mark.ros
-def test_sixth_crash_leaves_other_site_running_and_affected_site_fail_safe(tmp_path: Path) -> None:
+def test_sixth_crash_leaves_other_site_running_and_affected_site_fail_safe(tmp_path: Path, spin_node) -> None:
     import rclpy
     from railwind_msgs.msg import GustEstimate, TrainApproach, WheelUnloadingWarning
 
@@ -250,12 +245,7 @@ def test_sixth_crash_leaves_other_site_running_and_affected_site_fail_safe(tmp_p
     trains = secure_publisher(node, TrainApproach, APPROACH_TOPIC, TRAINS_QOS)  # nodes accept only signed reports
 
     def spin_until(cond, timeout: float) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
-            if cond():
-                return True
-        return cond()
+        return spin_node(node, cond, timeout)
 
     def report(tid: str, sid: str, *, passed: bool = False) -> None:
         m = TrainApproach(train_id=tid, vehicle_type="e233", site_id=sid, speed_mps=100 / 3.6, eta_s=120.0,
