@@ -31,19 +31,24 @@ class Wind(Node):
         super().__init__(f"wind_{site}")
         self._site, self._speed = site, speed_mps
         self._pub = secure_publisher(self, AnemometerReading, f"/{site}/wind/raw", READINGS_QOS)
-        self._k = 0
+        self._k, self._rate, self._t0 = 0, rate_hz, time.time()
         self.create_timer(1.0 / rate_hz, self._tick)
 
     def _tick(self) -> None:
-        self._k += 1
-        t = time.time()
-        for j, sensor in enumerate(("a1", "a2", "a3")):
-            m = AnemometerReading(site_id=self._site, sensor_id=sensor, height_m=5.0,
-                                  speed_mps=self._speed + 0.3 * math.sin(0.7 * self._k + j),
-                                  direction_from_north_cw_rad=0.0)
-            s_to_stamp(t, m.header.stamp)
-            m.header.frame_id = sensor
-            self._pub.publish(m)
+        # samples on the sensors' own schedule, t0 + k / rate, as a real driver stamps them: a tick that
+        # comes late on a busy machine publishes every sample due since the last one (it once left
+        # whole 3-s windows short, honestly DEGRADED, and a site fail-safe for the whole test)
+        due = int((time.time() - self._t0) * self._rate)
+        while self._k < due:
+            self._k += 1
+            t = self._t0 + self._k / self._rate
+            for j, sensor in enumerate(("a1", "a2", "a3")):
+                m = AnemometerReading(site_id=self._site, sensor_id=sensor, height_m=5.0,
+                                      speed_mps=self._speed + 0.3 * math.sin(0.7 * self._k + j),
+                                      direction_from_north_cw_rad=0.0)
+                s_to_stamp(t, m.header.stamp)
+                m.header.frame_id = sensor
+                self._pub.publish(m)
 
 
 class Trains(Node):
