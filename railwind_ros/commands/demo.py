@@ -311,7 +311,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bag", default=str(DEFAULT_BAG), help="bag to replay (default: %(default)s)")
     p.add_argument("--site", default="field-test", help="the bag's site file (default: %(default)s)")
-    p.add_argument("--rate", type=RATE, default=200.0, help="replay speed, x real time (default: %(default)s)")
+    p.add_argument("--rate", type=RATE, default=100.0,
+                   help="replay speed, x real time (default: %(default)s; 200 is lossless only on a fast day, README)")
     p.add_argument("--results", default="results", help="folder for the recorded outputs (default: %(default)s)")
     p.add_argument("--max-rows", type=integer(0, 100_000, "rows"), default=25,
                    help="warning rows to print (default: %(default)s)")
