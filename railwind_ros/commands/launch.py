@@ -17,8 +17,9 @@ sites keep running normally. trains and warning serve every site.
 
 ``--wayside`` runs ingest and gust as one ``wayside`` process (``railwind_ros/nodes/wayside.py``: the
 same two nodes, readings handed over in memory instead of over DDS), for many sites on one
-machine: at 100 sites x 3 anemometers x 10 Hz on 2 cores it is what keeps the estimate lag p99
-under 1 s (``railwind bench graph``). Both nodes are supervised as one: a crash restarts both.
+machine: one DDS hop and one deserialisation less per reading (``railwind bench graph`` measures it
+beside the two processes at 100 sites x 3 anemometers x 10 Hz). Both nodes are supervised as one: a
+crash restarts both.
 
 Everything after ``--ros-args`` is passed to every node (namespace, remaps, parameters, log level);
 prefix a parameter with a node name to set it on one node only:
