@@ -50,6 +50,28 @@ def test_sign_then_verify_accepts_once_and_refuses_the_replay(ring) -> None:
     assert v.counts() == {"accepted": 1, **dict.fromkeys(S.REASONS, 0), S.REPLAYED: 1}
 
 
+def test_a_sample_written_long_after_its_signature_is_refused_as_republished(ring) -> None:
+    """The sequence is the signer's wall clock; DDS keeps the first write time in transient-local
+    history, so written - sequence is about zero for genuine history of any age and large for a
+    recording published again (issue 13)."""
+    m = S.Signer(ring, "warning@h").sign(_gust(), "/t", NOW, GUST)
+    seq = m.auth.sequence
+    limit = int(S.REPUBLISH_MAX_S * 1e9)
+    # history 50 min old, as a late joiner gets it: written when signed
+    assert S.Verifier(ring, max_age_s=3600).check(m, "/t", NOW, written_ns=seq + 40_000) is None
+    # a writer's clock behind the signer's (clock step): not a republication
+    assert S.Verifier(ring).check(m, "/t", NOW, written_ns=seq - 10**12) is None
+    assert S.Verifier(ring).check(m, "/t", NOW, written_ns=seq + limit) is None
+    v = S.Verifier(ring, max_age_s=3600)
+    assert v.check(m, "/t", NOW, written_ns=seq + limit + 1) == S.REPUBLISHED
+    assert v.counts()[S.REPUBLISHED] == 1
+    # a refused republication leaves no sequence behind: the genuine message is still accepted
+    assert v.check(m, "/t", NOW, written_ns=seq) is None
+    # a forgery is refused for its MAC first, whatever its write time
+    m.gust_3s_mps = 1.0
+    assert S.Verifier(ring).check(m, "/t", NOW, written_ns=seq + 10**12) == S.BAD_MAC
+
+
 @pytest.mark.parametrize("field", ["gust_3s_mps", "quality", "site_id", "header.stamp.sec", "header.frame_id",
                                    "auth.sequence", "auth.source_id", "auth.signed_at.sec", "max_gust_3s_window_mps"])
 def test_any_changed_field_breaks_the_mac(ring, field) -> None:

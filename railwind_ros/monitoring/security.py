@@ -11,6 +11,9 @@ threat (EN 50159)               defence here
 masquerade (forgery)            HMAC-SHA256 over the message with a shared key (:class:`KeyRing`)
 corruption                      the same MAC (any changed field, the type or the topic breaks it)
 repetition (replay)             sequence number strictly increasing per (source, topic)
+repetition to a new receiver    the sequence is the signer's wall clock [ns] at signing; a sample
+                                whose DDS write (source timestamp) is more than
+                                :data:`REPUBLISH_MAX_S` after it is a recording published again
 re-sequencing                   the same check: an older sequence than one seen is refused
 delay                           age of ``signed_at`` against the receiver's clock (far past)
 insertion from the future       ``signed_at`` too far ahead of the receiver's clock (far future)
@@ -59,7 +62,16 @@ BAD_MAC = "bad_mac"
 REPLAYED = "replayed"  # sequence not above the last accepted one of its source and topic
 FAR_FUTURE = "far_future"
 FAR_PAST = "far_past"
-REASONS = (UNSIGNED, UNKNOWN_KEY, BAD_MAC, REPLAYED, FAR_FUTURE, FAR_PAST)
+REPUBLISHED = "republished"  # written to DDS long after it was signed: a recording published again
+REASONS = (UNSIGNED, UNKNOWN_KEY, BAD_MAC, REPLAYED, FAR_FUTURE, FAR_PAST, REPUBLISHED)
+
+#: Longest a signed message may wait between its signature and its DDS write [s]. A
+#: :class:`Signer` signs and the publisher writes at once (microseconds; 5 s is a wide margin for a
+#: starved process), and DDS keeps a sample's original source timestamp in its transient-local
+#: history (measured: 41 us after 3 s), so genuine history passes however old it is, while a
+#: recorded message published again by anyone carries a new write time. Both times are the writer
+#: host's wall clock, so clock offsets between hosts do not enter.
+REPUBLISH_MAX_S = 5.0
 
 
 class SecurityError(RailwindError):
@@ -390,7 +402,8 @@ class Signer:
 
     The sequence of each topic is strictly increasing and seeded from the wall clock in
     nanoseconds (``max(last + 1, time_ns())``), so it keeps increasing across a restart with no
-    stored state.
+    stored state, and it dates the signature in wall time (a receiver that knows when the sample
+    was written to DDS can tell a recording published again: :data:`REPUBLISHED`).
     """
 
     def __init__(self, keys: KeyRing, source_id: str) -> None:
@@ -439,15 +452,18 @@ class Verifier:
     _lock: threading.Lock = field(default_factory=threading.Lock)
 
     def check(self, msg: Any, topic: str, now_ns: int | None, *, scale: float = 1.0,
-              typename: str | None = None) -> str | None:
+              typename: str | None = None, written_ns: int | None = None) -> str | None:
         """``None`` if ``msg`` is accepted (its sequence is then remembered), else the reason.
 
         ``now_ns``: the receiver's clock (ROS time: ``/clock`` under sim time); ``None`` skips the
         age check (a sim clock that has not started yet; counted in :attr:`unclocked`).
         ``scale``: the receiver's clock rate (a replay at 100x: 100), which widens the age bounds
         so that they stay the same in wall seconds.
+        ``written_ns``: the sample's DDS source timestamp (the writer's wall clock when it was
+        written), where the receiver has it; a message written more than :data:`REPUBLISH_MAX_S`
+        after its sequence (the signer's wall clock) is refused as :data:`REPUBLISHED`.
         """
-        reason = self._reason(msg, topic, now_ns, scale, typename)
+        reason = self._reason(msg, topic, now_ns, scale, typename, written_ns)
         with self._lock:
             if reason is None:
                 self.accepted += 1
@@ -455,7 +471,8 @@ class Verifier:
                 self.rejected[reason] += 1
         return reason
 
-    def _reason(self, msg: Any, topic: str, now_ns: int | None, scale: float, typename: str | None) -> str | None:
+    def _reason(self, msg: Any, topic: str, now_ns: int | None, scale: float, typename: str | None,
+                written_ns: int | None = None) -> str | None:
         a = msg.auth
         mac = a.mac
         if a.sequence == 0 or len(mac) == 0:
@@ -466,6 +483,8 @@ class Verifier:
         got = mac.tobytes() if hasattr(mac, "tobytes") else bytes(mac)
         if not hmac.compare_digest(got, mac_of(key, canonical(msg, topic, typename))):
             return BAD_MAC
+        if written_ns is not None and written_ns - a.sequence > REPUBLISH_MAX_S * 1e9:
+            return REPUBLISHED
         if now_ns is not None:
             age_s = (now_ns - (a.signed_at.sec * 1_000_000_000 + a.signed_at.nanosec)) * 1e-9
             k = max(1.0, scale) if math.isfinite(scale) else 1.0

@@ -11,7 +11,9 @@ The key ring is read once per process from :func:`railwind_ros.monitoring.securi
 (``$RAILWIND_KEY_FILE``); a missing or open key file stops the node at start-up with one line.
 
 Age bounds: 30 s in the past, 5 s in the future, against the receiver's clock; transient-local
-subscriptions (a late joiner gets history that may be old by design) accept up to 1 h. Under sim
+subscriptions (a late joiner gets history that may be old by design) accept up to 1 h; where the
+receiver reads DDS write times (``write_times=True``: the console), a message written to DDS more
+than 5 s after it was signed (a recording published again) is refused whatever its age. Under sim
 time the bounds are scaled by the rate the receiver's clock runs at (a replay at 100x runs 100 sim
 seconds per wall second), and while the sim clock has not started (reads 0) the age is not checked.
 """
@@ -155,8 +157,16 @@ def secure_publisher(node: Node, msg_type: Any, topic: str, qos: QoSProfile | in
 
 
 def secure_subscription(node: Node, msg_type: Any, topic: str, callback: Callable[[Any], None],
-                        qos: QoSProfile | int, *, max_age_s: float | None = None, **kw: Any) -> Any:
-    """``node.create_subscription`` that passes on only messages that verify (module docstring)."""
+                        qos: QoSProfile | int, *, max_age_s: float | None = None,
+                        write_times: bool = False, **kw: Any) -> Any:
+    """``node.create_subscription`` that passes on only messages that verify (module docstring).
+
+    ``write_times``: also refuse a recording published again (:data:`security.REPUBLISHED`), from
+    the DDS source timestamp of each sample. The callback then takes rclpy's message info, which
+    the EventsExecutor of these wheels cannot deliver (a ``SystemError`` on the first message,
+    measured), so only a node spun by rclpy's SingleThreadedExecutor (``rclpy.spin_once``, as
+    ``railwind watch`` does) may ask for it.
+    """
     from rclpy.qos import DurabilityPolicy
 
     sec = node_security(node)
@@ -171,9 +181,9 @@ def secure_subscription(node: Node, msg_type: Any, topic: str, callback: Callabl
     check, receiver_time = verifier.check, sec.receiver_time
     next_log = [0.0]  # throttled here: rclpy's own throttling inspects the caller's frame on every call
 
-    def on_message(msg: Any) -> None:
+    def on_message(msg: Any, written_ns: int | None = None) -> None:
         now, rate = receiver_time()
-        reason = check(msg, resolved, now, scale=rate, typename=typename)
+        reason = check(msg, resolved, now, scale=rate, typename=typename, written_ns=written_ns)
         if reason is None:
             callback(msg)
             return
@@ -183,7 +193,14 @@ def secure_subscription(node: Node, msg_type: Any, topic: str, callback: Callabl
             log.warning(f"{resolved}: rejected a message ({reason}) claiming source {msg.auth.source_id!r}; "
                         f"rejected so far: {dict(verifier.rejected)}")
 
-    return node.create_subscription(msg_type, topic, on_message, qos, **kw)
+    if not write_times:
+        return node.create_subscription(msg_type, topic, on_message, qos, **kw)
+
+    def on_message_with_info(msg: Any, info: dict[str, Any]) -> None:
+        written = info.get("source_timestamp") if isinstance(info, dict) else None
+        on_message(msg, written if isinstance(written, int) and written > 0 else None)
+
+    return node.create_subscription(msg_type, topic, on_message_with_info, qos, **kw)  # type: ignore[arg-type]  # rclpy's stub omits the message-info form
 
 
 def verifier_counts(node: Node) -> dict[str, dict[str, int]]:
