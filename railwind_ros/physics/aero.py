@@ -17,7 +17,9 @@ which is smooth, passes through every table point and never overshoots between t
 (the cubic's coefficients on every table interval) are kept on disk by the table's content
 (``$RAILWIND_CACHE_DIR``, else ``$XDG_CACHE_HOME/railwind`` or ``~/.cache/railwind``), so a process that
 meets a table it has met before evaluates them with numpy and never imports ``scipy.interpolate``
-(about 0.5 s of a command's start-up, issue 16); an unwritable or damaged cache only costs that time.
+(about 0.5 s of a command's start-up, issue 16); an unwritable or damaged cache only costs that time,
+and a cache file another user could write, or whose pieces do not pass through the table as a
+shape-preserving cubic (:func:`pieces_consistent`), is not read.
 Wind from the left (``beta < 0``) mirrors the car: ``C_S`` and ``C_M`` change sign, ``C_L`` does
 not.
 """
@@ -27,6 +29,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import stat
 from contextlib import suppress
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -190,25 +193,65 @@ def _cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "railwind"
 
 
+def _private(path: Path) -> bool:
+    """``path`` and its folder belong to this user and nobody else can write them (a cache another
+    user could write is a way to change the coefficients: it is not read)."""
+    uid = os.getuid() if hasattr(os, "getuid") else None
+    for p in (path.parent, path):
+        st = p.stat()
+        if (uid is not None and st.st_uid != uid) or st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+            return False
+    return True
+
+
+def pieces_consistent(x: NDArray[np.float64], ys: NDArray[np.float64], pieces: NDArray[np.float64]) -> bool:
+    """Whether ``pieces`` (:func:`pchip_pieces` layout) are a shape-preserving C1 cubic through the
+    table: the value at both ends of every interval is the table's, the slope is continuous, zero
+    where the data turns, of the secant's sign and at most 3 times it (the Fritsch-Carlson bounds
+    scipy's PCHIP keeps). A cache that passes cannot put a curve outside the band between two
+    neighbouring table values, whatever else was done to it."""
+    if pieces.shape != (ys.shape[0], 4, x.size - 1) or not np.isfinite(pieces).all():
+        return False
+    h = np.diff(x)
+    c0, c1, c2, c3 = pieces[:, 0], pieces[:, 1], pieces[:, 2], pieces[:, 3]
+    scale = 1e-12 * (1.0 + np.abs(ys).max())
+    right = ((c0 * h + c1) * h + c2) * h + c3
+    slope_right = (3.0 * c0 * h + 2.0 * c1) * h + c2
+    d = np.concatenate([c2, slope_right[:, -1:]], axis=1)  # slope at every knot
+    delta = np.diff(ys, axis=1) / h
+    slope_tol = 1e-9 * (1.0 + np.abs(delta).max())
+    turns = np.zeros_like(d, dtype=bool)
+    turns[:, 1:-1] = delta[:, 1:] * delta[:, :-1] <= 0
+    for side in (d[:, :-1], d[:, 1:]):  # both end slopes of every interval against its secant
+        if (side * np.sign(delta) < -slope_tol).any() or (np.abs(side) > 3.0 * np.abs(delta) + slope_tol).any():
+            return False
+    return bool(np.abs(c3 - ys[:, :-1]).max() <= scale and np.abs(right - ys[:, 1:]).max() <= scale * 1e3
+                and np.abs(slope_right[:, :-1] - c2[:, 1:]).max() <= slope_tol
+                and np.abs(d[turns]).max(initial=0.0) <= slope_tol)
+
+
 def pchip_pieces(x: tuple[float, ...], curves: tuple[tuple[float, ...], ...]) -> NDArray[np.float64]:
     """The pieces of ``scipy.interpolate.PchipInterpolator(x, y)`` for every ``y`` of ``curves``:
     an array ``(len(curves), 4, len(x) - 1)``, ``[k, m, i]`` the coefficient of ``(beta - x[i])^(3 - m)``
     of curve ``k`` on interval ``i`` (scipy's ``PPoly.c`` layout), from the disk cache when a process
-    computed them before (module docstring)."""
+    computed them before (module docstring). A cached file is used only if it is this user's and
+    nobody else can write it, and its pieces pass :func:`pieces_consistent`; otherwise they are
+    computed again and the file rewritten (mode 0600)."""
     data = np.asarray((x, *curves), dtype=np.float64)
     path = _cache_dir() / f"pchip-v1-{hashlib.sha256(data.tobytes()).hexdigest()[:32]}.npy"
-    shape = (len(curves), 4, len(x) - 1)
     with suppress(OSError, ValueError):
-        got: NDArray[np.float64] = np.load(path, allow_pickle=False)
-        if got.shape == shape and got.dtype == np.float64 and np.isfinite(got).all():
-            return got
+        if _private(path):
+            got: NDArray[np.float64] = np.load(path, allow_pickle=False)
+            if got.dtype == np.float64 and pieces_consistent(data[0], data[1:], got):
+                return got
     from scipy.interpolate import PchipInterpolator
 
     pieces = np.stack([PchipInterpolator(data[0], data[1 + k]).c for k in range(len(curves))])
     with suppress(OSError):
-        path.parent.mkdir(parents=True, exist_ok=True)
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
         tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npy")
-        np.save(tmp, pieces, allow_pickle=False)
+        with open(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600), "wb") as f:
+            np.save(f, pieces, allow_pickle=False)
         os.replace(tmp, path)
     return pieces
 

@@ -129,3 +129,50 @@ def test_pieces_from_the_disk_cache_are_scipys_pchip_and_a_bad_cache_is_recomput
     np.testing.assert_array_equal(AeroTable.load("e233", "flat").coefficients(a)[2], cold.coefficients(a)[2])
     other = aero.pchip_pieces((0.0, 1.0, 2.0), ((0.0, 1.0, 0.0),))
     assert other.shape == (1, 4, 2)
+
+
+def test_a_tampered_or_foreign_cache_is_not_read(tmp_path: Path, monkeypatch) -> None:
+    """A hostile tester's cache: coefficients halved, a bump between two table points with the knot
+    values kept, a file others can write. None is read: each load gives scipy's curve again."""
+    from railwind_ros.physics import aero
+
+    monkeypatch.setenv("RAILWIND_CACHE_DIR", str(tmp_path / "cache"))
+    good = AeroTable.load("e233", "flat")
+    (path,) = (tmp_path / "cache").glob("pchip-v1-*.npy")
+    assert path.stat().st_mode & 0o777 == 0o600
+    b = np.asarray(good.beta_rad)
+    a = np.linspace(b[0], b[-1], 997)
+    want = good.coefficients(a)
+    pieces = np.load(path)
+    x, ys = b, np.stack([np.asarray(good.c_s), np.asarray(good.c_l), np.asarray(good.c_m)])
+    assert aero.pieces_consistent(x, ys, pieces)
+    h = np.diff(x)
+    bump = pieces.copy()
+    bump[0, 1, 3] -= 40.0  # a dip in C_S on the 4th interval ...
+    bump[0, 0, 3] += 40.0 / h[3]  # ... that keeps both knot values
+    assert abs(np.polyval(bump[0, :, 3], h[3]) - ys[0, 4]) < 1e-9
+    for forged in (pieces * 0.5, bump):
+        assert not aero.pieces_consistent(x, ys, forged)
+        np.save(path, forged)
+        path.chmod(0o600)
+        got = AeroTable.load("e233", "flat").coefficients(a)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_allclose(g, w, rtol=0, atol=1e-13)
+        assert aero.pieces_consistent(x, ys, np.load(path))  # rewritten with scipy's pieces
+    np.save(path, pieces * 0.5)
+    path.chmod(0o666)  # a file anyone could have written: not read, whatever it holds
+    np.testing.assert_allclose(AeroTable.load("e233", "flat").coefficients(a)[0], want[0], rtol=0, atol=1e-13)
+
+
+def test_scipys_pchip_of_every_bundled_table_passes_the_cache_check() -> None:
+    """Otherwise every load would recompute (the cache would never be used)."""
+    from scipy.interpolate import PchipInterpolator
+
+    from railwind_ros.physics import aero
+
+    for name in aero.available_tables():
+        t = AeroTable.load(*name.split("-", 1))
+        x = np.asarray(t.beta_rad)
+        ys = np.stack([np.asarray(t.c_s), np.asarray(t.c_l), np.asarray(t.c_m)])
+        pieces = np.stack([PchipInterpolator(x, y).c for y in ys])
+        assert aero.pieces_consistent(x, ys, pieces), name
