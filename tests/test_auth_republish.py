@@ -72,8 +72,9 @@ def test_a_recorded_alert_published_again_is_refused_while_genuine_history_is_ac
         old_style: list[Any] = []
         new_style: list[Any] = []
         node_b = rclpy.create_node("test_auth_republish_b")  # its own verifier state
-        secure_subscription(node_b, WheelUnloadingWarning, ALERT_TOPIC, old_style.append, ALERT_QOS)
-        secure_subscription(node, WheelUnloadingWarning, ALERT_TOPIC, new_style.append, ALERT_QOS, write_times=True)
+        secure_subscription(node_b, WheelUnloadingWarning, ALERT_TOPIC, old_style.append, ALERT_QOS,
+                            write_times=False)
+        secure_subscription(node, WheelUnloadingWarning, ALERT_TOPIC, new_style.append, ALERT_QOS)
         end = time.monotonic() + 15
         while time.monotonic() < end and (len(old_style) < 2 or len(new_style) < 1
                                           or sum(verifier_counts(node)[ALERT_TOPIC].values()) < 2):
@@ -97,3 +98,95 @@ def test_a_recorded_alert_published_again_is_refused_while_genuine_history_is_ac
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def test_the_nodes_refuse_a_recorded_train_report_published_again(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same attack on the nodes, which spin the EventsExecutor: a train report signed ten
+    minutes ago by the trains node of an earlier run, for a train still to come, published again on
+    ``/<site>/trains``. The predictor and the warning node refuse it (counted as republished on
+    their auth diagnostics) and no alert names the train, while a report signed now, sent the same
+    way, is warned for (so the path itself works)."""
+    import math
+    import signal
+
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from railwind_msgs.msg import GustEstimate, TrainApproach, WheelUnloadingWarning
+
+    from railwind_ros.monitoring import security
+    from railwind_ros.monitoring.site import load_site
+    from railwind_ros.nodes.common import ALERT_QOS, ESTIMATE_QOS
+    from railwind_ros.nodes.secure import key_ring, secure_publisher
+    from railwind_ros.nodes.trains import TRAINS_QOS
+    from railwind_ros.nodes.warning import ALERT_TOPIC
+
+    site = load_site("field-test")
+    launch = subprocess.Popen([sys.executable, "-m", "railwind_ros.cli", "launch", "--site", "field-test",
+                               "--without", "ingest", "--without", "gust", "--log-level", "error"])
+    rclpy.init()
+    node = rclpy.create_node("test_auth_republish_nodes")
+    gust_pub = secure_publisher(node, GustEstimate, site.gust_topic, ESTIMATE_QOS)
+    plain = node.create_publisher(TrainApproach, site.trains_topic, TRAINS_QOS)  # anyone's publisher
+    alerts: list[WheelUnloadingWarning] = []
+    node.create_subscription(WheelUnloadingWarning, ALERT_TOPIC, alerts.append, ALERT_QOS)
+    diags: dict[str, dict[str, str]] = {}
+
+    def on_diag(arr: DiagnosticArray) -> None:
+        for s in arr.status:
+            diags[s.name] = {kv.key: kv.value for kv in s.values}
+
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 50)
+    last_gust = [0.0]
+
+    def spin(cond: Any, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+            if time.monotonic() - last_gust[0] > 0.25:  # a storm: every train is warned for
+                last_gust[0] = time.monotonic()
+                g = GustEstimate(site_id=site.site_id, gust_3s_mps=32.0, spatial_average_mps=32.0,
+                                 instantaneous_max_mps=32.0, beta_w_rad=math.pi / 2, window_s=3.0, samples_used=30,
+                                 sensors_total=3, sensors_reporting=3, quality=GustEstimate.QUALITY_OK)
+                g.header.stamp = node.get_clock().now().to_msg()
+                g.header.frame_id = site.site_id
+                gust_pub.publish(g)
+            if cond():
+                return True
+        return cond()
+
+    def report(train_id: str, signed_ns: int) -> TrainApproach:
+        t = TrainApproach(train_id=train_id, vehicle_type="e233", site_id=site.site_id, speed_mps=100 / 3.6,
+                          eta_s=RECORDED_AGO_S + 300.0 if train_id == "GHOST" else 300.0,
+                          direction=TrainApproach.DIRECTION_UP)
+        t.header.stamp.sec, t.header.stamp.nanosec = divmod(signed_ns, 1_000_000_000)
+        t.header.frame_id = site.site_id
+        return t
+
+    def republished(name: str) -> int:
+        return int(diags.get(name, {}).get(f"{site.trains_topic} republished_count", 0))
+
+    try:
+        assert spin(lambda: plain.get_subscription_count() >= 2 and gust_pub.get_subscription_count() >= 1
+                    and node.count_publishers(ALERT_TOPIC) >= 1, 40), "graph did not come up"
+        then = time.time_ns() - int(RECORDED_AGO_S * 1e9)
+        monkeypatch.setattr(security.time, "time_ns", lambda: then)
+        recorded = security.Signer(key_ring(), "/trains@earlier-run").sign(report("GHOST", then), site.trains_topic,
+                                                                            then)
+        monkeypatch.undo()
+        plain.publish(recorded)
+        now = time.time_ns()
+        plain.publish(security.Signer(key_ring(), "/trains@this-run").sign(report("FRESH", now), site.trains_topic,
+                                                                            now))
+        assert spin(lambda: any(m.train_id == "FRESH" and m.level >= WheelUnloadingWarning.RESTRICT for m in alerts)
+                    and republished("railwind auth: predictor") >= 1 and republished("railwind auth: warning") >= 1,
+                    40), ({n: diags.get(n) for n in ("railwind auth: predictor", "railwind auth: warning")},
+                          [(m.train_id, m.level) for m in alerts])
+        spin(lambda: False, 2.0)
+        assert launch.poll() is None, "a node died"
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        launch.send_signal(signal.SIGINT)
+        launch.wait(timeout=30)
+    assert republished("railwind auth: predictor") == 1 and republished("railwind auth: warning") == 1
+    assert not [m for m in alerts if m.train_id == "GHOST"]

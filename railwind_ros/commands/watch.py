@@ -145,9 +145,7 @@ def _run(args: argparse.Namespace) -> int:
         if any(st.name.startswith("railwind warning") for st in arr.status):
             state.heard_warning_node(time.monotonic())
 
-    # write_times: a recorded alert published again is refused however young its signature is
-    # (rclpy.spin_once below spins the SingleThreadedExecutor, which delivers the DDS write times)
-    secure_subscription(node, WheelUnloadingWarning, ALERT_TOPIC, on_warning, ALERT_QOS, write_times=True)
+    secure_subscription(node, WheelUnloadingWarning, ALERT_TOPIC, on_warning, ALERT_QOS)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 50)
     subscribed: set[str] = set()
 
@@ -159,9 +157,9 @@ def _run(args: argparse.Namespace) -> int:
             if args.site and sid not in args.site:
                 continue
             if name.endswith("/wind/gust") and GUST_TYPE in types:
-                secure_subscription(node, GustEstimate, name, on_gust, ESTIMATE_QOS, write_times=True)
+                secure_subscription(node, GustEstimate, name, on_gust, ESTIMATE_QOS)
             elif name.endswith("/trains") and TRAINS_TYPE in types:
-                secure_subscription(node, TrainApproach, name, on_train, TRAINS_QOS, write_times=True)
+                secure_subscription(node, TrainApproach, name, on_train, TRAINS_QOS)
             else:
                 continue
             subscribed.add(name)

@@ -483,8 +483,6 @@ class Verifier:
         got = mac.tobytes() if hasattr(mac, "tobytes") else bytes(mac)
         if not hmac.compare_digest(got, mac_of(key, canonical(msg, topic, typename))):
             return BAD_MAC
-        if written_ns is not None and written_ns - a.sequence > REPUBLISH_MAX_S * 1e9:
-            return REPUBLISHED
         if now_ns is not None:
             age_s = (now_ns - (a.signed_at.sec * 1_000_000_000 + a.signed_at.nanosec)) * 1e-9
             k = max(1.0, scale) if math.isfinite(scale) else 1.0
@@ -495,7 +493,9 @@ class Verifier:
         src = (a.source_id, topic)
         with self._lock:
             if a.sequence <= self._last.get(src, 0):
-                return REPLAYED
+                return REPLAYED  # a copy of one this receiver took (or older): the more telling reason
+            if written_ns is not None and written_ns - a.sequence > REPUBLISH_MAX_S * 1e9:
+                return REPUBLISHED
             self._last[src] = a.sequence
             if now_ns is None:
                 self.unclocked += 1

@@ -11,9 +11,10 @@ The key ring is read once per process from :func:`railwind_ros.monitoring.securi
 (``$RAILWIND_KEY_FILE``); a missing or open key file stops the node at start-up with one line.
 
 Age bounds: 30 s in the past, 5 s in the future, against the receiver's clock; transient-local
-subscriptions (a late joiner gets history that may be old by design) accept up to 1 h; where the
-receiver reads DDS write times (``write_times=True``: the console), a message written to DDS more
-than 5 s after it was signed (a recording published again) is refused whatever its age. Under sim
+subscriptions (a late joiner gets history that may be old by design) accept up to 1 h. A message
+written to DDS more than 5 s after it was signed (a recording published again: its DDS source
+timestamp, which transient-local history keeps from the first write, is long after the signature's
+wall-clock sequence) is refused whatever its age. Under sim
 time the bounds are scaled by the rate the receiver's clock runs at (a replay at 100x runs 100 sim
 seconds per wall second), and while the sim clock has not started (reads 0) the age is not checked.
 """
@@ -21,6 +22,7 @@ seconds per wall second), and while the sim clock has not started (reads 0) the 
 from __future__ import annotations
 
 import functools
+import inspect
 import socket
 import threading
 import time
@@ -158,14 +160,12 @@ def secure_publisher(node: Node, msg_type: Any, topic: str, qos: QoSProfile | in
 
 def secure_subscription(node: Node, msg_type: Any, topic: str, callback: Callable[[Any], None],
                         qos: QoSProfile | int, *, max_age_s: float | None = None,
-                        write_times: bool = False, **kw: Any) -> Any:
+                        write_times: bool = True, **kw: Any) -> Any:
     """``node.create_subscription`` that passes on only messages that verify (module docstring).
 
     ``write_times``: also refuse a recording published again (:data:`security.REPUBLISHED`), from
-    the DDS source timestamp of each sample. The callback then takes rclpy's message info, which
-    the EventsExecutor of these wheels cannot deliver (a ``SystemError`` on the first message,
-    measured), so only a node spun by rclpy's SingleThreadedExecutor (``rclpy.spin_once``, as
-    ``railwind watch`` does) may ask for it.
+    the DDS source timestamp rclpy delivers with each sample (``False``: the check without it, for
+    tests that show what it adds).
     """
     from rclpy.qos import DurabilityPolicy
 
@@ -195,12 +195,27 @@ def secure_subscription(node: Node, msg_type: Any, topic: str, callback: Callabl
 
     if not write_times:
         return node.create_subscription(msg_type, topic, on_message, qos, **kw)
+    return node.create_subscription(msg_type, topic, _with_message_info(on_message), qos, **kw)
 
-    def on_message_with_info(msg: Any, info: dict[str, Any]) -> None:
+
+def _with_message_info(on_message: Callable[[Any, int | None], None]) -> Callable[..., None]:
+    """A subscription callback that rclpy hands its message info (the DDS source timestamp).
+
+    rclpy passes the info to a callback that takes two arguments. Its executors then call it
+    differently: the SingleThreadedExecutor as ``cb(msg, info)``, the EventsExecutor of these
+    wheels as ``cb((msg, info))`` (one tuple: a plain two-argument function fails there, measured),
+    so this callback takes both forms, and declares two arguments for rclpy's signature test.
+    """
+
+    def on_sample(*args: Any) -> None:
+        msg, info = args if len(args) == 2 else args[0]
         written = info.get("source_timestamp") if isinstance(info, dict) else None
         on_message(msg, written if isinstance(written, int) and written > 0 else None)
 
-    return node.create_subscription(msg_type, topic, on_message_with_info, qos, **kw)  # type: ignore[arg-type]  # rclpy's stub omits the message-info form
+    p = inspect.Parameter
+    on_sample.__signature__ = inspect.Signature(  # type: ignore[attr-defined]  # read by rclpy's callback-type test
+        [p("msg", p.POSITIONAL_ONLY), p("info", p.POSITIONAL_ONLY)])
+    return on_sample
 
 
 def verifier_counts(node: Node) -> dict[str, dict[str, int]]:
