@@ -204,11 +204,17 @@ def _with_message_info(on_message: Callable[[Any, int | None], None]) -> Callabl
     rclpy passes the info to a callback that takes two arguments. Its executors then call it
     differently: the SingleThreadedExecutor as ``cb(msg, info)``, the EventsExecutor of these
     wheels as ``cb((msg, info))`` (one tuple: a plain two-argument function fails there, measured),
-    so this callback takes both forms, and declares two arguments for rclpy's signature test.
+    so this callback takes both forms (and the message alone, without the check), and declares two
+    arguments for rclpy's signature test.
     """
 
     def on_sample(*args: Any) -> None:
-        msg, info = args if len(args) == 2 else args[0]
+        if len(args) == 2:
+            msg, info = args
+        elif isinstance(args[0], tuple) and len(args[0]) == 2:
+            msg, info = args[0]
+        else:  # called with the message alone (a caller outside rclpy): no write time to check
+            msg, info = args[0], None
         written = info.get("source_timestamp") if isinstance(info, dict) else None
         on_message(msg, written if isinstance(written, int) and written > 0 else None)
 
