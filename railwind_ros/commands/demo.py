@@ -131,7 +131,7 @@ def _run(args: argparse.Namespace) -> int:
     from railwind_msgs.msg import GustEstimate, WheelUnloadingPrediction, WheelUnloadingWarning
 
     from railwind_ros.monitoring.site import load_site
-    from railwind_ros.nodes.common import ALERT_QOS, ESTIMATE_QOS, LOSSLESS_SUB_QOS, stamp_to_s
+    from railwind_ros.nodes.common import ALERT_QOS, ESTIMATE_QOS, LOSSLESS_SUB_QOS, make_executor, stamp_to_s
     from railwind_ros.nodes.secure import secure_subscription
     from railwind_ros.nodes.warning import ALERT_TOPIC
 
@@ -177,6 +177,13 @@ def _run(args: argparse.Namespace) -> int:
                         warned_to[0] = max(warned_to[0], float(kv.value))
 
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 50)
+    # the nodes' executor: rclpy.spin_once's SingleThreadedExecutor rebuilds its wait set for every
+    # callback, which took 73 % of this process's time at x200 (py-spy), a quarter of a core
+    executor = make_executor()
+    executor.add_node(node)
+
+    def spin(timeout_s: float = 0.05) -> None:
+        executor.spin_once(timeout_sec=timeout_s)
 
     def wait(cond: Any, what: str, timeout: float = 30.0) -> None:
         end = time.monotonic() + timeout
@@ -185,7 +192,7 @@ def _run(args: argparse.Namespace) -> int:
                 raise DemoError(f"the node graph exited with status {graph.returncode}")
             if time.monotonic() > end:
                 raise DemoError(f"{what} within {timeout:.0f} s")
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
 
     try:
         wait(lambda: node.count_publishers(ALERT_TOPIC) >= 1 and node.count_subscribers(site.raw_topic) >= 1
@@ -203,7 +210,7 @@ def _run(args: argparse.Namespace) -> int:
                                    "--wait-for-subscribers", "20", "--linger", "1.0", "--no-keyboard"], env=env)
         procs.insert(0, player)
         while player.poll() is None:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
             if graph.poll() is not None:
                 raise DemoError(f"the node graph exited with status {graph.returncode} during the replay")
         if player.returncode != 0:
@@ -214,17 +221,18 @@ def _run(args: argparse.Namespace) -> int:
         last_s = bag_range_s(bag)[1] - 1.0
         while (heard[1] < last_s and time.monotonic() - max(heard[0], t_end) < QUIET_S
                and time.monotonic() - t_end < DRAIN_MAX_S):
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
         while warned_to[0] < heard[1] - 1.0 and time.monotonic() - t_end < DRAIN_MAX_S:  # and the warning node
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
         lag = time.monotonic() - t_end
         if lag > 2.0:
             print(f"[demo] the graph got through {lag:.0f} s after the player (it runs behind at x{args.rate:g} here)",
                   flush=True)
         end = time.monotonic() + 2.0  # the alerts decided last
         while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            spin()
     finally:
+        executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
         _stop(procs)
