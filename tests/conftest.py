@@ -84,3 +84,47 @@ def spin_node():
         return cond()
 
     return spin
+
+
+@pytest.fixture
+def diagnostics_of():
+    """``diagnostics_of(node)``: a dict that ``node``'s subscription to ``/diagnostics`` keeps at the
+    latest key/values of every status name (``{name: {key: value}}``)."""
+
+    def collect(node) -> dict[str, dict[str, str]]:
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        latest: dict[str, dict[str, str]] = {}
+
+        def on_diag(arr: DiagnosticArray) -> None:
+            for s in arr.status:
+                latest[s.name] = {kv.key: kv.value for kv in s.values}
+
+        node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 50)
+        return latest
+
+    return collect
+
+
+@pytest.fixture
+def decision_graph():
+    """``decision_graph(site)``: ``railwind launch`` of the site's trains, predictor and warning
+    nodes (no ingest, no gust: the test publishes the estimates), as a ``Popen``; stopped with
+    Ctrl-C at the end of the test if it still runs."""
+    import signal
+    import subprocess
+    import sys
+
+    procs: list[subprocess.Popen] = []
+
+    def start(site: str = "field-test") -> subprocess.Popen:
+        p = subprocess.Popen([sys.executable, "-m", "railwind_ros.cli", "launch", "--site", site,
+                              "--without", "ingest", "--without", "gust", "--log-level", "error"])
+        procs.append(p)
+        return p
+
+    yield start
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+            p.wait(timeout=30)

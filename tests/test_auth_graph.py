@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import signal
 import subprocess
 import sys
 import time
@@ -19,11 +18,11 @@ pytestmark = pytest.mark.ros
 HERE = Path(__file__).resolve().parent
 
 
-def test_a_forger_on_the_domain_changes_nothing(tmp_path: Path) -> None:
+def test_a_forger_on_the_domain_changes_nothing(tmp_path: Path, diagnostics_of: typing.Any,
+                                                decision_graph: typing.Any) -> None:
     import os
 
     import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
     from railwind_msgs.msg import GustEstimate, TrainApproach, WheelUnloadingWarning
     from rclpy.serialization import serialize_message
 
@@ -35,8 +34,7 @@ def test_a_forger_on_the_domain_changes_nothing(tmp_path: Path) -> None:
     from railwind_ros.nodes.warning import ALERT_TOPIC
 
     site = load_site("field-test")
-    launch = subprocess.Popen([sys.executable, "-m", "railwind_ros.cli", "launch", "--site", "field-test",
-                               "--without", "ingest", "--without", "gust", "--log-level", "error"])
+    launch = decision_graph("field-test")
     rclpy.init()
     node = rclpy.create_node("test_auth_graph")
     gust_pub = secure_publisher(node, GustEstimate, site.gust_topic, ESTIMATE_QOS)
@@ -45,13 +43,7 @@ def test_a_forger_on_the_domain_changes_nothing(tmp_path: Path) -> None:
     delivered: list[WheelUnloadingWarning] = []  # everything DDS delivered, unverified
     secure_subscription(node, WheelUnloadingWarning, ALERT_TOPIC, verified.append, ALERT_QOS)
     node.create_subscription(WheelUnloadingWarning, ALERT_TOPIC, delivered.append, ALERT_QOS)
-    diags: dict[str, dict[str, str]] = {}
-
-    def on_diag(arr: DiagnosticArray) -> None:
-        for s in arr.status:
-            diags[s.name] = {kv.key: kv.value for kv in s.values}
-
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 50)
+    diags = diagnostics_of(node)
 
     def gust(speed: float) -> GustEstimate:
         g = GustEstimate(site_id=site.site_id, gust_3s_mps=speed, spatial_average_mps=speed,
@@ -128,8 +120,6 @@ def test_a_forger_on_the_domain_changes_nothing(tmp_path: Path) -> None:
             forger.kill()
         node.destroy_node()
         rclpy.try_shutdown()
-        launch.send_signal(signal.SIGINT)
-        launch.wait(timeout=30)
 
     assert sent == {"alerts": 15, "gusts": 10, "passed": 10, "replayed": 5}
     # the forgeries did reach this process ...

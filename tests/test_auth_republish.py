@@ -100,17 +100,16 @@ def test_a_recorded_alert_published_again_is_refused_while_genuine_history_is_ac
         rclpy.try_shutdown()
 
 
-def test_the_nodes_refuse_a_recorded_train_report_published_again(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_nodes_refuse_a_recorded_train_report_published_again(monkeypatch: pytest.MonkeyPatch,
+                                                                  diagnostics_of: Any, decision_graph: Any) -> None:
     """The same attack on the nodes, which spin the EventsExecutor: a train report signed ten
     minutes ago by the trains node of an earlier run, for a train still to come, published again on
     ``/<site>/trains``. The predictor and the warning node refuse it (counted as republished on
     their auth diagnostics) and no alert names the train, while a report signed now, sent the same
     way, is warned for (so the path itself works)."""
     import math
-    import signal
 
     import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
     from railwind_msgs.msg import GustEstimate, TrainApproach, WheelUnloadingWarning
 
     from railwind_ros.monitoring import security
@@ -121,21 +120,14 @@ def test_the_nodes_refuse_a_recorded_train_report_published_again(monkeypatch: p
     from railwind_ros.nodes.warning import ALERT_TOPIC
 
     site = load_site("field-test")
-    launch = subprocess.Popen([sys.executable, "-m", "railwind_ros.cli", "launch", "--site", "field-test",
-                               "--without", "ingest", "--without", "gust", "--log-level", "error"])
+    launch = decision_graph("field-test")
     rclpy.init()
     node = rclpy.create_node("test_auth_republish_nodes")
     gust_pub = secure_publisher(node, GustEstimate, site.gust_topic, ESTIMATE_QOS)
     plain = node.create_publisher(TrainApproach, site.trains_topic, TRAINS_QOS)  # anyone's publisher
     alerts: list[WheelUnloadingWarning] = []
     node.create_subscription(WheelUnloadingWarning, ALERT_TOPIC, alerts.append, ALERT_QOS)
-    diags: dict[str, dict[str, str]] = {}
-
-    def on_diag(arr: DiagnosticArray) -> None:
-        for s in arr.status:
-            diags[s.name] = {kv.key: kv.value for kv in s.values}
-
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 50)
+    diags = diagnostics_of(node)
     last_gust = [0.0]
 
     def spin(cond: Any, timeout: float) -> bool:
@@ -186,7 +178,5 @@ def test_the_nodes_refuse_a_recorded_train_report_published_again(monkeypatch: p
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-        launch.send_signal(signal.SIGINT)
-        launch.wait(timeout=30)
     assert republished("railwind auth: predictor") == 1 and republished("railwind auth: warning") == 1
     assert not [m for m in alerts if m.train_id == "GHOST"]
