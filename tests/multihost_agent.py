@@ -86,6 +86,9 @@ class Console(Node):
                 "site": g.site_id,
                 "gust_mps": g.gust_3s_mps if math.isfinite(g.gust_3s_mps) else None,
                 "quality": g.quality,
+                "detail": g.quality_detail,  # why DEGRADED or INVALID, for a failing test's message
+                "reporting": g.sensors_reporting,
+                "samples": g.samples_used,
             }
         )
 

@@ -119,3 +119,28 @@ def test_one_sensor_clock_jumping_ahead_neither_silences_the_others_nor_bursts(s
     assert all(g.quality != QUALITY_INVALID and g.sensors_reporting >= 2 for g in out)
     assert est.rejections()["resyncs"] == 1  # a1 came back to the right time and was restarted on it
     assert out[-1].quality == QUALITY_OK and out[-1].sensors_reporting == 3
+
+
+def test_a_start_up_burst_does_not_set_the_window_size_of_a_sensor_with_a_declared_rate(site) -> None:
+    """Ingest's rate limit lets a full token bucket through at start-up, then thins a sensor that
+    sends faster than its declared rate to the limit. Probed from the first 8 intervals, the burst's
+    0.1 s made every later window "few samples" for good: a site DEGRADED, its trains fail-safe,
+    for a whole multi-host test. The declared rate (2 Hz here) sets the count instead."""
+    assert all(a.sample_rate_hz == 2.0 for a in site.anemometers)
+    est = SiteGustEstimator(site)  # no rate given: the site file's
+    t = [0.1 * k for k in range(1, 10)]  # the burst, 10 Hz
+    t += [t[-1] + k / 3.0 for k in range(1, 60)]  # then 3 Hz, what the limit lets through
+    out = []
+    for tk in t:
+        for a in site.anemometers:
+            out += est.add(a.sensor_id, tk, 12.0, 0.0)
+    late = [g for g in out if g.t_s > t[9] + 4.0]
+    assert late and all(g.quality == 0 for g in late), {g.quality_detail for g in late}
+    # with the probe (no declared rate) the same feed stays DEGRADED: what the test above guards against
+    probed = SiteGustEstimator(dataclasses.replace(site, anemometers=tuple(
+        dataclasses.replace(a, sample_rate_hz=None) for a in site.anemometers)))
+    out = []
+    for tk in t:
+        for a in site.anemometers:
+            out += probed.add(a.sensor_id, tk, 12.0, 0.0)
+    assert all(g.quality != 0 for g in out if g.t_s > t[9] + 4.0)

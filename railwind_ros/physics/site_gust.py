@@ -133,6 +133,7 @@ def vote_gust(
 @dataclass
 class _Sensor:
     gust: StreamingGust3s
+    rate_hz: float | None = None  # nominal rate of its windows; None: probed from its first samples
     last_t: float = -math.inf
     last_speed: float = math.nan
     last_direction: float = math.nan
@@ -161,11 +162,16 @@ class SiteGustEstimator:
     _first_t: float = field(init=False, default=math.nan)
 
     def __post_init__(self) -> None:
+        # the window's nominal sample count comes from the sensor's declared rate where the site
+        # file gives one: the rate probe of StreamingGust3s could latch on a start-up burst (ingest's
+        # rate limit lets a full bucket through, then thins a fast sensor to its limit), which left a
+        # site DEGRADED, and its trains fail-safe, for good
         self._sensors = {
             a.sensor_id: _Sensor(
                 StreamingGust3s(
-                    window_s=self.window_s, nominal_rate_hz=self.nominal_rate_hz, min_fraction=self.min_fraction
-                )
+                    window_s=self.window_s, nominal_rate_hz=self._rate_of(a), min_fraction=self.min_fraction
+                ),
+                rate_hz=self._rate_of(a),
             )
             for a in self.site.anemometers
         }
@@ -199,7 +205,7 @@ class SiteGustEstimator:
             if math.isfinite(float(t_s)) and float(t_s) <= s.last_t:
                 s.backwards += 1
                 if s.backwards >= self.resync_after:  # the sensor's clock was reset: new time base
-                    s.gust = StreamingGust3s(window_s=self.window_s, nominal_rate_hz=self.nominal_rate_hz,
+                    s.gust = StreamingGust3s(window_s=self.window_s, nominal_rate_hz=s.rate_hz,
                                              min_fraction=self.min_fraction)
                     s.backwards, s.last_t = 0, -math.inf
                     self.resyncs += 1
@@ -228,6 +234,13 @@ class SiteGustEstimator:
         return out
 
     # -- internals ----------------------------------------------------------------------------
+    def _rate_of(self, anemometer: object) -> float | None:
+        """The nominal rate of a sensor's windows: this estimator's, else the sensor's declared rate."""
+        if self.nominal_rate_hz is not None:
+            return self.nominal_rate_hz
+        rate = getattr(anemometer, "sample_rate_hz", None)
+        return float(rate) if rate is not None else None
+
     def _live(self) -> list[str]:
         # A sensor not yet heard from counts as live (and so holds the estimate back) for one
         # timeout after the site's first sample: at start-up every sensor gets its chance.
