@@ -1,7 +1,8 @@
 """`railwind demo`: the main job on the bundled field-test bag, in real processes over real DDS.
 
-1. starts the node graph (`railwind launch`: ingest, gust, trains, predictor, warning, one process
-   each) for the bag's site;
+1. starts the node graph for the bag's site as a wayside computer runs it (`railwind launch
+   --wayside`: ingest and gust in one ``wayside`` process, readings handed over in memory; trains,
+   predictor and warning one process each; ``--separate-processes``: ingest and gust apart too);
 2. starts `railwind bag record` on the outputs (gust estimates, predictions, operator alerts,
    diagnostics) into ``results/demo-<time>/``;
 3. replays the commuter field-test bag (4 h of natural wind, 237 E233 passages) with
@@ -152,7 +153,8 @@ def _run(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     print(f"[demo] starting the node graph for site {site.site_id} ...", flush=True)
     graph = subprocess.Popen(
-        [py, "-m", "railwind_ros.cli", "launch", "--site", args.site, "--log-level", "warn"], env=env
+        [py, "-m", "railwind_ros.cli", "launch", "--site", args.site, "--log-level", "warn",
+         *([] if args.separate_processes else ["--wayside"])], env=env
     )
     procs = [graph]
     gusts: list[GustEstimate] = []
@@ -319,8 +321,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bag", default=str(DEFAULT_BAG), help="bag to replay (default: %(default)s)")
     p.add_argument("--site", default="field-test", help="the bag's site file (default: %(default)s)")
-    p.add_argument("--rate", type=RATE, default=100.0,
-                   help="replay speed, x real time (default: %(default)s; 200 is lossless only on a fast day, README)")
+    p.add_argument("--rate", type=RATE, default=200.0,
+                   help="replay speed, x real time (default: %(default)s, lossless on a 2-core machine; README)")
+    p.add_argument("--separate-processes", action="store_true",
+                   help="run ingest and gust as two processes joined by the readings topic (one DDS hop more per "
+                        "reading: lossless at x100, not at x200 on a 2-core machine) instead of one wayside process")
     p.add_argument("--results", default="results", help="folder for the recorded outputs (default: %(default)s)")
     p.add_argument("--max-rows", type=integer(0, 100_000, "rows"), default=25,
                    help="warning rows to print (default: %(default)s)")
