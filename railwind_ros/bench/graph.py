@@ -550,7 +550,8 @@ def _load(sites: int, sensors: int, rate_hz: float, duration_s: float, *, bare: 
 def replay(rates: tuple[float, ...] = (100.0, 200.0, 400.0), duration_s: float | None = None,
            bag: str | None = None, site: str = "field-test") -> dict[str, Any]:
     """Replay loss: the commuter field-test bag (or ``bag``) through the whole graph
-    (``railwind launch --wayside``, as ``railwind demo`` runs it: ingest and gust in one process) at each of ``rates``; ``duration_s`` bag
+    (``railwind launch --wayside``, as ``railwind demo`` runs it: ingest and gust in one process)
+    at each of ``rates``; ``duration_s`` bag
     seconds of it (all by default). Counted hop by hop from the player's own count and the nodes'
     ``/diagnostics``: readings played, taken by ingest (accepted + rejected), received by gust, the
     DDS message-lost counts of every node, and the DEGRADED estimates after start-up (the first
@@ -666,7 +667,8 @@ def _replay_once(bag: Path, site_name: str, rate: float, duration_s: float | Non
     degraded = sum(1 for t, q, _ in data if q == 1 and t > start)
     invalid = sum(1 for _, q, _ in gusts if q == 2)
     res = {
-        "rate": rate, "graph": "launch --wayside", "wall_s": wall, "drain_after_play_s": drain_s, "rate_achieved": played.get("rate_achieved"),
+        "rate": rate, "graph": "launch --wayside",
+        "wall_s": wall, "drain_after_play_s": drain_s, "rate_achieved": played.get("rate_achieved"),
         "readings_played": raw_played, "readings_taken_by_ingest": taken, "readings_accepted": accepted,
         "readings_received_by_gust": received, "dds_lost_per_node": lost,
         "lost_raw_to_ingest": raw_played - taken, "lost_ingest_to_gust": accepted - received,
