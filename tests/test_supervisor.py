@@ -67,7 +67,7 @@ def test_isolated_sites_get_their_own_ingest_gust_and_predictor_and_ros_args_rea
     assert "site_files:=[field-test,tunnel-exit]" in warning and "__ns:=/tunnel_exit" not in warning
 
 
-def test_wayside_option_makes_ingest_and_gust_one_process_per_site() -> None:
+def test_wayside_option_makes_ingest_gust_and_predictor_one_process_per_site() -> None:
     import argparse
 
     from railwind_ros.commands.launch import LaunchError, node_command, units
@@ -75,21 +75,27 @@ def test_wayside_option_makes_ingest_and_gust_one_process_per_site() -> None:
     base = dict(without=None, site=["field-test", "tunnel-exit"], params=None, policy=None, use_sim_time=False,
                 log_level="warn", ros_args=None, wayside=True)
     assert [u.label for u in units(argparse.Namespace(isolate_sites=False, **base))] == [
-        "wayside", "trains", "predictor", "warning"]
+        "wayside", "trains", "warning"]
     us = units(argparse.Namespace(isolate_sites=True, **base))
-    assert sorted(u.label for u in us) == sorted(["field_test/wayside", "tunnel_exit/wayside", "trains",
-                                                  "field_test/predictor", "tunnel_exit/predictor", "warning"])
+    assert sorted(u.label for u in us) == sorted(["field_test/wayside", "tunnel_exit/wayside", "trains", "warning"])
     cmd = node_command("wayside", argparse.Namespace(isolate_sites=True, **base),
                        next(u for u in us if u.label == "tunnel_exit/wayside"))
     assert cmd[2] == "railwind_ros.nodes.wayside" and "site_files:=[tunnel-exit]" in cmd
+    assert cmd[3] == "--ros-args"  # the predictor inside
+    # the predictor elsewhere (a central host predicts): the wayside process is told so
+    without = units(argparse.Namespace(isolate_sites=False, **(base | {"without": ["predictor"]})))
+    assert [u.label for u in without] == ["wayside", "trains", "warning"]
+    cmd = node_command("wayside", argparse.Namespace(isolate_sites=False, **base), without[0])
+    assert cmd[2:5] == ["railwind_ros.nodes.wayside", "--no-predictor", "--ros-args"]
     with pytest.raises(LaunchError, match="--wayside"):
         units(argparse.Namespace(isolate_sites=False, **(base | {"without": ["gust"]})))
 
 
 @pytest.mark.ros
 def test_launch_wayside_carries_the_wind_from_udp_to_a_warning(tmp_path: Path, spin_node) -> None:
-    """`railwind launch --wayside`: one wayside process instead of ingest and gust, and a storm sent
-    as NMEA over loopback UDP still ends in a RESTRICT or STOP for a reported train."""
+    """`railwind launch --wayside`: one wayside process instead of ingest, gust and predictor, and a
+    storm sent as NMEA over loopback UDP (ingest's UDP threads hand the readings over) still ends in
+    a RESTRICT or STOP for a reported train."""
     import rclpy
     from railwind_msgs.msg import TrainApproach, WheelUnloadingWarning
 
@@ -117,7 +123,7 @@ def test_launch_wayside_carries_the_wind_from_udp_to_a_warning(tmp_path: Path, s
         assert spin_until(lambda: trains.get_subscription_count() >= 1
                           and node.count_publishers("/windy/wind/gust") >= 1, 60), Path(log.name).read_text()
         assert len(_pids("railwind_ros.nodes.wayside")) == 1
-        assert not _pids("railwind_ros.nodes.ingest") and not _pids("railwind_ros.nodes.gust")
+        assert not any(_pids(f"railwind_ros.nodes.{n}") for n in ("ingest", "gust", "predictor"))
         feed.start()
         m = TrainApproach(train_id="W1", vehicle_type="e233", site_id="windy", speed_mps=100 / 3.6, eta_s=120.0,
                           direction=TrainApproach.DIRECTION_UP)

@@ -60,15 +60,21 @@ def graph_rows(size: str = "quick") -> list[Row]:
     common: dict[str, Any] = {"baseline_what": "4 bare typed rclpy relay processes over the same 5 topics, same run",
               "detail": {"samples": ours["n"], "lost": ours.get("lost"),
                          "ratio_vs_raw_relays_median": lat.get("ratio_median_vs_raw_relays"),
-                         "ratio_vs_raw_relays_p99": lat.get("ratio_p99_vs_raw_relays")}}
+                         "ratio_vs_raw_relays_p99": lat.get("ratio_p99_vs_raw_relays"),
+                         "ratio_vs_same_hops_median": lat.get("ratio_median_vs_same_hops"),
+                         "ratio_vs_same_hops_p99": lat.get("ratio_p99_vs_same_hops"),
+                         "ratio_five_processes_median": lat.get("ratio_median_separate"),
+                         "ratio_five_processes_p99": lat.get("ratio_p99_separate")}}
     rows = [
         Row("latency_median", ours["median_us"], bare["median_us"], unit="us", goal="<= 1.5x the bare chain",
             met=ours["median_us"] <= 1.5 * bare["median_us"], ours_spread=_spread_us(ours),
             baseline_spread=_spread_us(bare), repeats=ours["n"],
-            what="sample -> warning through ingest, gust, predictor, warning (median)", **common),
+            what="sample -> warning through the wayside graph (ingest, gust, predictor in one process; warning), "
+                 "median", **common),
         Row("latency_p99", ours["p99_us"], bare["p99_us"], unit="us", goal="<= 1.5x the bare chain",
             met=ours["p99_us"] <= 1.5 * bare["p99_us"], repeats=ours["n"],
-            what="sample -> warning through ingest, gust, predictor, warning (99th percentile)", **common),
+            what="sample -> warning through the wayside graph (ingest, gust, predictor in one process; warning), "
+                 "99th percentile", **common),
     ]
     rss = ours.get("peak_rss_mib", {})
     relay_rss = [v for v in bare.get("peak_rss_mib", []) if math.isfinite(v)]

@@ -15,11 +15,12 @@ whole graph with status 2 (fix the configuration); later, only that node is give
 so a node that cannot be kept up takes down the protection of its own site only, and the other
 sites keep running normally. trains and warning serve every site.
 
-``--wayside`` runs ingest and gust as one ``wayside`` process (``railwind_ros/nodes/wayside.py``: the
-same two nodes, readings handed over in memory instead of over DDS), for many sites on one
-machine: one DDS hop and one deserialisation less per reading (``railwind bench graph`` measures it
-beside the two processes at 100 sites x 3 anemometers x 10 Hz). Both nodes are supervised as one: a
-crash restarts both.
+``--wayside`` runs ingest, gust and predictor as one ``wayside`` process
+(``railwind_ros/nodes/wayside.py``: the same three nodes, readings and estimates handed over in
+memory instead of over DDS; with ``--without predictor``, ingest and gust only), as a wayside
+computer runs its sites: two DDS hops less per reading, which is what lets the commuter bag replay
+losslessly at 200x and cuts the sample-to-warning latency (``railwind bench graph`` measures both
+beside the separate processes). The nodes are supervised as one: a crash restarts all of them.
 
 Everything after ``--ros-args`` is passed to every node (namespace, remaps, parameters, log level);
 prefix a parameter with a node name to set it on one node only:
@@ -46,7 +47,7 @@ from railwind_ros.commands._args import integer, quantity
 from railwind_ros.errors import RailwindError
 
 NODES = ("ingest", "gust", "trains", "predictor", "warning")
-#: Nodes that ``--isolate-sites`` runs once per site (``wayside``: ingest and gust in one process).
+#: Nodes that ``--isolate-sites`` runs once per site (``wayside``: ingest, gust and predictor in one process).
 PER_SITE = ("ingest", "gust", "wayside", "predictor")
 #: Exit status of a node that refused its configuration (railwind_ros/nodes/common.py: run_node).
 CONFIG_ERROR = 2
@@ -88,6 +89,7 @@ class Unit:
     node: str
     site_id: str | None = None
     site_file: str | None = None
+    options: tuple[str, ...] = ()  # the node module's own options, before --ros-args
 
     @property
     def label(self) -> str:
@@ -104,9 +106,16 @@ def units(args: argparse.Namespace) -> list[Unit]:
     if getattr(args, "wayside", False):
         if "ingest" not in names or "gust" not in names:
             raise LaunchError("--wayside runs ingest and gust together: it cannot go with --without ingest or gust")
-        names = ["wayside" if n == "ingest" else n for n in names if n != "gust"]
+        opts = () if "predictor" in names else ("--no-predictor",)
+        names = ["wayside" if n == "ingest" else n for n in names if n not in ("gust", "predictor")]
+    else:
+        opts = ()
+
+    def options(n: str) -> tuple[str, ...]:
+        return opts if n == "wayside" else ()
+
     if not getattr(args, "isolate_sites", False):
-        return [Unit(n) for n in names]
+        return [Unit(n, options=options(n)) for n in names]
     from railwind_ros.monitoring.site import load_site
 
     sites = [(load_site(s).site_id, s) for s in args.site]
@@ -116,15 +125,15 @@ def units(args: argparse.Namespace) -> list[Unit]:
     out = []
     for n in names:
         if n in PER_SITE:
-            out += [Unit(n, sid, f) for sid, f in sites]
+            out += [Unit(n, sid, f, options(n)) for sid, f in sites]
         else:
-            out.append(Unit(n))
+            out.append(Unit(n, options=options(n)))
     return out
 
 
 def node_command(name: str, args: argparse.Namespace, unit: Unit | None = None) -> list[str]:
     """The command line of one node process."""
-    cmd = [sys.executable, "-m", f"railwind_ros.nodes.{name}", "--ros-args"]
+    cmd = [sys.executable, "-m", f"railwind_ros.nodes.{name}", *(unit.options if unit else ()), "--ros-args"]
     if args.params:
         cmd += ["--params-file", str(Path(args.params).resolve())]
     if unit is not None and unit.site_file is not None:
@@ -303,7 +312,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--wayside",
         action="store_true",
-        help="ingest and gust in one process (readings in memory, no DDS hop): for many sites on one machine",
+        help="ingest, gust and predictor in one process (readings and estimates in memory, no DDS hop), "
+             "as a wayside computer runs its sites",
     )
     p.add_argument(
         "--max-restarts",

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 
 from railwind_msgs.msg import AnemometerReading, GustEstimate
 from rclpy.node import Node
@@ -51,6 +52,9 @@ class GustNode(Node):
         """``readings_in_process``: readings come from :meth:`on_reading` calls in this process
         (:mod:`railwind_ros.nodes.wayside`), not from the readings topic."""
         super().__init__("gust")
+        #: held by the watchdog's estimates; a wayside process shares one with ingest's handover (its
+        #: UDP threads hand readings over) and the predictor
+        self.serial: threading.RLock = threading.RLock()
         params = declare(self, "gust")
         files, window, period = params["site_files"], params["window_s"], params["period_s"]
         require(period <= window, "period_s", f"must be at most window_s ({window} s), got {period!r}")
@@ -117,6 +121,10 @@ class GustNode(Node):
         self._pubs[site_id].publish(m)
 
     def _watchdog(self) -> None:
+        with self.serial:
+            self._check_silence()
+
+    def _check_silence(self) -> None:
         now = self._now_s()
         if not self._guard.ok(now):  # this process was stalled: take the queued readings first
             return

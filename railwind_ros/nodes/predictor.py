@@ -84,8 +84,13 @@ EXTRA_MARGIN_S = 60.0
 class PredictorNode(Node):
     """See the module docstring."""
 
-    def __init__(self) -> None:
+    def __init__(self, *, estimates_in_process: bool = False) -> None:
+        """``estimates_in_process``: estimates come from :meth:`on_gust` calls in this process
+        (:mod:`railwind_ros.nodes.wayside`), not from the sites' gust topics."""
         super().__init__("predictor")
+        #: held by every callback that changes the trains or predicts: the executor's, the multibody
+        #: pool's, and (in a wayside process, which shares it with ingest and gust) ingest's UDP threads
+        self.serial: threading.RLock = threading.RLock()
         params = declare(self, "predictor")
         self._margin = params["clear_margin_s"] + EXTRA_MARGIN_S
         self._lives: dict[str, Lifecycle] = {}  # per site: each site's data clock (its estimates)
@@ -122,8 +127,9 @@ class PredictorNode(Node):
             self._recent[sid] = deque()
             self._history[sid] = deque()
             self._pubs[sid] = secure_publisher(self, WheelUnloadingPrediction, site.predictions_topic, ESTIMATE_QOS)
-            secure_subscription(self, GustEstimate, site.gust_topic, functools.partial(self._on_gust, sid),
-                                deep(ESTIMATE_QOS))
+            if not estimates_in_process:
+                secure_subscription(self, GustEstimate, site.gust_topic, functools.partial(self._on_gust, sid),
+                                    deep(ESTIMATE_QOS))
             secure_subscription(
                 self, TrainApproach, site.trains_topic, functools.partial(self._on_train, sid), TRAINS_QOS
             )
@@ -162,9 +168,10 @@ class PredictorNode(Node):
         with self._mbs_lock:
             self._mbs[key] = (wind, d)
             self.mbs_runs += 1
-        t = self._trains[key[0]].get(key[1])
-        if t is not None:
-            self._predict(key[0], self._last.get(key[0], g), [t])
+        with self.serial:
+            t = self._trains[key[0]].get(key[1])
+            if t is not None:
+                self._predict(key[0], self._last.get(key[0], g), [t])
 
     def _drop(self, site_id: str, train_id: str) -> None:
         self._trains[site_id].pop(train_id, None)
@@ -176,11 +183,16 @@ class PredictorNode(Node):
         now = steady_s()
         if not self._guard.ok(now):  # this process was stalled: take the queued estimates first
             return
-        for lc in self._lives.values():
-            for life in lc.expire(now):
-                self._drop(life.site_id, life.train_id)
+        with self.serial:
+            for lc in self._lives.values():
+                for life in lc.expire(now):
+                    self._drop(life.site_id, life.train_id)
 
     def _on_train(self, site_id: str, m: TrainApproach) -> None:
+        with self.serial:
+            self._take_train(site_id, m)
+
+    def _take_train(self, site_id: str, m: TrainApproach) -> None:
         key = (site_id, m.train_id)
         lc = self._lives[site_id]
         if m.passed:
@@ -225,6 +237,14 @@ class PredictorNode(Node):
         if now_ns is not None:  # how long it waited (its MAC verified, so signed_at is the gust node's)
             signed = g.auth.signed_at.sec * 1_000_000_000 + g.auth.signed_at.nanosec
             self._delay_max_s = max(self._delay_max_s, (now_ns - signed) / 1e9 / rate)
+        self.on_gust(site_id, g)
+
+    def on_gust(self, site_id: str, g: GustEstimate) -> None:
+        """Take one gust estimate of ``site_id`` (verified, or handed over in this process)."""
+        with self.serial:
+            self._take_gust(site_id, g)
+
+    def _take_gust(self, site_id: str, g: GustEstimate) -> None:
         self._last[site_id] = g
         t_g = stamp_to_s(g.header.stamp)
         if g.samples_used > 0:  # estimates from data (not the silence watchdog's) are kept for new trains
@@ -315,6 +335,10 @@ class PredictorNode(Node):
             self.published += 1
 
     def _diagnostics(self) -> list[object]:
+        with self.serial:
+            return self._status()
+
+    def _status(self) -> list[object]:
         n = sum(len(v) for v in self._trains.values())
         msg = f"{n} trains, {self.published} predictions, {self.errors} errors"
         delay, self._delay_max_s = self._delay_max_s, 0.0
