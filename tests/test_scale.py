@@ -136,9 +136,10 @@ def test_readings_overwritten_before_gust_took_them_are_counted(ros_node) -> Non
 
 
 def test_wayside_process_gives_the_offline_gusts_and_still_publishes_the_readings(ros_node, repo_root) -> None:
-    """Ingest and gust in one process (nodes/wayside.py): every estimate equals Eqs. (B1)-(B2)
-    computed offline from the bag, and the readings topic still carries every accepted reading to a
-    subscriber (the README's topic contract)."""
+    """Ingest, gust and predictor in one process (nodes/wayside.py): every estimate equals Eqs.
+    (B1)-(B2) computed offline from the bag, the readings and gust topics still carry every accepted
+    reading and every estimate to a subscriber (the README's topic contract), and the predictor in
+    it publishes the site's predictions."""
     import numpy as np
     import rclpy
     from railwind_msgs.msg import AnemometerReading, GustEstimate
@@ -161,7 +162,9 @@ def test_wayside_process_gives_the_offline_gusts_and_still_publishes_the_reading
     try:
         assert _spin_until(ros_node, lambda: ros_node.count_publishers(site.gust_topic) == 1
                            and ros_node.count_subscribers(site.raw_topic) == 1
-                           and ros_node.count_publishers(READINGS_TOPIC) == 1, 30), "wayside process did not come up"
+                           and ros_node.count_publishers(READINGS_TOPIC) == 1
+                           and ros_node.count_publishers(site.predictions_topic) == 1
+                           and ros_node.count_subscribers(site.trains_topic) == 1, 30), "wayside process did not come up"
         time.sleep(1.5)  # the hand-over looks for readings subscribers once a second
         player = subprocess.Popen([sys.executable, "-m", "railwind_ros.cli", "bag", "play", str(bag),
                                    "--rate", "60", "--wait-for-subscribers", "20", "--quiet"])
