@@ -173,3 +173,37 @@ def test_a_flood_of_rejected_messages_is_counted_and_logged_once() -> None:
     assert counts["accepted"] == 0
     assert len(Log.lines) == 1
     assert "unsigned" in Log.lines[0]
+
+
+def test_the_wait_of_each_verified_message_is_kept_for_the_diagnostics() -> None:
+    """How long a message waited between its DDS write and its handling (the source timestamp
+    rclpy delivers): what a wayside process's predictor reports as ``input_delay_max_s``. A
+    rejected message does not count; reading the value resets it."""
+    import time
+
+    import rclpy
+    from railwind_msgs.msg import WheelUnloadingWarning
+
+    from railwind_ros.nodes.common import ALERT_QOS
+    from railwind_ros.nodes.secure import node_security, secure_subscription
+
+    rclpy.init()
+    try:
+        node = rclpy.create_node("test_auth_wait")
+        sec = node_security(node)
+        passed: list[object] = []
+        sub = secure_subscription(node, WheelUnloadingWarning, "/railwind/alerts", passed.append, ALERT_QOS)
+        now = time.time_ns()
+        forged = WheelUnloadingWarning(train_id="F1")
+        sub.callback(forged, {"source_timestamp": now - 9_000_000_000})  # unsigned: refused, not timed
+        assert sec.input_delay_max_s == 0.0
+        for k, waited_s in enumerate((1.0, 3.0, 2.0)):
+            m = WheelUnloadingWarning(train_id=f"T{k}")
+            sec.signer.sign(m, "/railwind/alerts", time.time_ns() - int(waited_s * 1e9))  # signed as written
+            sub.callback(m, {"source_timestamp": time.time_ns() - int(waited_s * 1e9)})
+        assert len(passed) == 3
+        assert 3.0 <= sec.take_input_delay_s() < 3.5
+        assert sec.input_delay_max_s == 0.0
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()

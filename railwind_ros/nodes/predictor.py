@@ -21,7 +21,8 @@ a re-sent report of a passed train (a restarted trains node) is ignored and coun
 stamped more than ``SKEW_AHEAD_S`` ahead of the wind data's clock is a clock skew: the train is
 predicted from the next estimate, and the skew is named in ``/diagnostics``. So is falling behind:
 ``input_delay_max_s`` is the longest an estimate waited from its signing to its handling since the
-last report (WARN beyond ``DELAY_WARN_S``).
+last report (WARN beyond ``DELAY_WARN_S``); in a wayside process, where estimates come in memory,
+the longest a raw reading waited from its DDS write to ingest.
 
 Parameters:
     site_files (string[]): sites served.
@@ -38,6 +39,7 @@ import multiprocessing
 import sys
 import threading
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 
 from railwind_msgs.msg import GustEstimate, TrainApproach, WheelUnloadingPrediction
@@ -114,6 +116,9 @@ class PredictorNode(Node):
         self.errors = 0
         self.published = 0
         self._delay_max_s = 0.0  # the longest an estimate waited since the last diagnostics
+        #: in a wayside process, the longest a raw reading waited for ingest since the last report
+        #: (the estimates come in memory, with no wait of their own): set by nodes/wayside.py
+        self.upstream_delay_s: Callable[[], float] = lambda: 0.0
         self._sec = node_security(self)
         for f in params["site_files"]:
             site = load_site(f)
@@ -341,7 +346,7 @@ class PredictorNode(Node):
     def _status(self) -> list[object]:
         n = sum(len(v) for v in self._trains.values())
         msg = f"{n} trains, {self.published} predictions, {self.errors} errors"
-        delay, self._delay_max_s = self._delay_max_s, 0.0
+        delay, self._delay_max_s = max(self._delay_max_s, self.upstream_delay_s()), 0.0
         behind = delay > DELAY_WARN_S
         if behind:
             msg += f"; behind its input: estimates waited up to {delay:.1f} s"

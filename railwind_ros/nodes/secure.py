@@ -66,6 +66,14 @@ class NodeSecurity:
         from railwind_ros.nodes.diagnostics import WindowRates
 
         self._rates = WindowRates(10.0)
+        #: the longest a verified message waited from its DDS write to its handling [s] (writer's
+        #: wall clock against this host's: one clock on one host), since :meth:`take_input_delay_s`
+        self.input_delay_max_s = 0.0
+
+    def take_input_delay_s(self) -> float:
+        """:attr:`input_delay_max_s`, then reset it (once per diagnostics report)."""
+        d, self.input_delay_max_s = self.input_delay_max_s, 0.0
+        return d
 
     def start_diagnostics(self) -> None:
         if self._diag is None:
@@ -185,6 +193,10 @@ def secure_subscription(node: Node, msg_type: Any, topic: str, callback: Callabl
         now, rate = receiver_time()
         reason = check(msg, resolved, now, scale=rate, typename=typename, written_ns=written_ns)
         if reason is None:
+            if written_ns is not None:
+                waited = (time.time_ns() - written_ns) * 1e-9
+                if waited > sec.input_delay_max_s:
+                    sec.input_delay_max_s = waited
             callback(msg)
             return
         t = time.monotonic()

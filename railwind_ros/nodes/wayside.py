@@ -73,9 +73,11 @@ def make_nodes(*, predictor: bool = True) -> list[Node]:
     if not predictor:
         return [ingest, gust]
     from railwind_ros.nodes.predictor import PredictorNode
+    from railwind_ros.nodes.secure import node_security
 
     pred = PredictorNode(estimates_in_process=True)
     pred.serial = lock
+    pred.upstream_delay_s = node_security(ingest).take_input_delay_s  # "behind its input", as before
     for site_id, pub in gust._pubs.items():
         if site_id not in pred._sites:  # a site the predictor is not configured for: published only
             continue
