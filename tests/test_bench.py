@@ -29,7 +29,8 @@ def test_every_benchmark_at_smallest_size_fills_every_row(tmp_path):
     names = {r["name"] for r in rows}
     assert names >= REQUIRED, sorted(REQUIRED - names)
     assert any(n.startswith("load_") for n in names)
-    assert any(n.startswith("load_") and n.endswith("_wayside_lag_p99") for n in names)  # issue 14, item 4
+    assert any(n.startswith("load_") and n.endswith("_sites_lag_p99") for n in names)  # issue 14, item 4: wayside
+    assert any(n.startswith("load_") and n.endswith("_two_processes_lag_p99") for n in names)
     assert any(n.startswith("replay_x") and n.endswith("_loss") for n in names)
     assert {r["benchmark"] for r in rows} == set(suite.BENCHMARKS)  # every benchmark gave rows
     for r in rows:

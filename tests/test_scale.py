@@ -164,7 +164,8 @@ def test_wayside_process_gives_the_offline_gusts_and_still_publishes_the_reading
                            and ros_node.count_subscribers(site.raw_topic) == 1
                            and ros_node.count_publishers(READINGS_TOPIC) == 1
                            and ros_node.count_publishers(site.predictions_topic) == 1
-                           and ros_node.count_subscribers(site.trains_topic) == 1, 30), "wayside process did not come up"
+                           and ros_node.count_subscribers(site.trains_topic) == 1, 30), \
+        "wayside process did not come up"
         time.sleep(1.5)  # the hand-over looks for readings subscribers once a second
         player = subprocess.Popen([sys.executable, "-m", "railwind_ros.cli", "bag", "play", str(bag),
                                    "--rate", "60", "--wait-for-subscribers", "20", "--quiet"])

@@ -338,14 +338,17 @@ def _diag_rejected(latest: dict[str, Any], prefix: str) -> int:
 
 
 def load(sites: int = 100, sensors: int = 3, rate_hz: float = 10.0, duration_s: float = 20.0,
-         *, baseline: bool = True, wayside: bool = True) -> dict[str, Any]:
-    """Sustained load, through railwind's ingest and gust and (``baseline``) through two bare relay
-    processes in their place, in the same run: ``ratio_lag_*`` says how much of the lag is railwind's
-    own work and how much the machine's (a 2-core machine shared with other jobs)."""
+         *, baseline: bool = True, two_processes: bool = True) -> dict[str, Any]:
+    """Sustained load through railwind's wayside process (ingest, gust and predictor in one, as
+    ``railwind launch --wayside`` and ``railwind demo`` run them), through (``baseline``) two bare
+    relay processes in its place, and (``two_processes``) through ingest and gust as two processes,
+    in the same run: ``ratio_lag_*`` says how much of the lag is railwind's own work and how much
+    the machine's (a 2-core machine shared with other jobs)."""
     __import__("railwind_ros.monitoring.security").monitoring.security.ensure_key_file(
         notice=print
     )  # nodes sign: a dev key if none
-    out = _load(sites, sensors, rate_hz, duration_s, bare=False)
+    out = _load(sites, sensors, rate_hz, duration_s, bare=False, wayside=True)
+    out["graph"] = "wayside process (ingest, gust, predictor)"
     if baseline:
         bare = _load(sites, sensors, rate_hz, duration_s, bare=True)
         out["bare_relays"] = {
@@ -362,37 +365,38 @@ def load(sites: int = 100, sensors: int = 3, rate_hz: float = 10.0, duration_s: 
                 "load_average_1min_before_after",
             )
         }
-        out["ratio_cpu_per_reading"] = ((out["cpu_us_per_reading_ingest"] + out["cpu_us_per_reading_gust"])
-                                        / (bare["cpu_us_per_reading_ingest"] + bare["cpu_us_per_reading_gust"]))
+        out["ratio_cpu_per_reading"] = out["cpu_us_per_reading_ingest"] / (
+            bare["cpu_us_per_reading_ingest"] + bare["cpu_us_per_reading_gust"])
         out["ratio_lag_median"] = out["lag_median_s"] / bare["lag_median_s"]
         out["ratio_lag_p99"] = out["lag_p99_s"] / bare["lag_p99_s"]
-        out["ratio_cpu"] = (out["cpu_share_ingest"] + out["cpu_share_gust"]) / (
-            bare["cpu_share_ingest"] + bare["cpu_share_gust"]
-        )
-    if wayside:  # ingest and gust in one process (railwind_ros.nodes.wayside), readings handed over in memory
-        w = _load(sites, sensors, rate_hz, duration_s, bare=False, wayside=True)
-        out["wayside_process"] = {
-            k: w[k]
+        out["ratio_cpu"] = out["cpu_share_ingest"] / (bare["cpu_share_ingest"] + bare["cpu_share_gust"])
+    if two_processes:  # ingest and gust as separate processes, the readings over DDS between them
+        two = _load(sites, sensors, rate_hz, duration_s, bare=False)
+        out["two_processes"] = {
+            k: two[k]
             for k in (
                 "estimates_received",
                 "lag_median_s",
                 "lag_p99_s",
                 "lag_max_by_5s",
                 "cpu_share_ingest",
+                "cpu_share_gust",
                 "cpu_us_per_reading_ingest",
+                "cpu_us_per_reading_gust",
                 "drops",
                 "drops_total",
                 "load_average_1min_before_after",
             )
         }
-        out["ratio_cpu_per_reading_wayside_vs_two_processes"] = w["cpu_us_per_reading_ingest"] / (
-            out["cpu_us_per_reading_ingest"] + out["cpu_us_per_reading_gust"])
+        out["ratio_cpu_per_reading_wayside_vs_two_processes"] = out["cpu_us_per_reading_ingest"] / (
+            two["cpu_us_per_reading_ingest"] + two["cpu_us_per_reading_gust"])
     return out
 
 
 def _load(sites: int, sensors: int, rate_hz: float, duration_s: float, *, bare: bool,
           wayside: bool = False) -> dict[str, Any]:
-    """Sustained load through one ingest and one gust process; the load comes from a generator
+    """Sustained load through one ingest and one gust process (``wayside``: one wayside process); the
+    load comes from a generator
     process and is watched from this one (on an EventsExecutor, so the watcher's own executor is
     not what is measured), so neither end is the bottleneck of the other.
 

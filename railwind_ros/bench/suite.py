@@ -90,7 +90,7 @@ def graph_rows(size: str = "quick") -> list[Row]:
         baseline_what=f"{len(node_rss)} x the median peak RSS of a bare relay process",
         detail={"per_node_mib": rss, "per_relay_mib": relay_rss}))
     load = graph.load(sites=sites, duration_s=duration_s)
-    step(f"load ({sites} sites x {duration_s:g} s: two processes, bare relays, wayside process)")
+    step(f"load ({sites} sites x {duration_s:g} s: wayside process, bare relays, two processes)")
     rows += load_rows(load, sites, duration_s)
     rates, bag_s = REPLAY_SIZES[size]
     rows += replay_rows(graph.replay(rates=rates, duration_s=bag_s), bag_s)
@@ -100,8 +100,9 @@ def graph_rows(size: str = "quick") -> list[Row]:
 
 def load_rows(load: dict[str, Any], sites: int, duration_s: float) -> list[Row]:
     """The many-site load (:func:`railwind_ros.bench.graph.load`) as rows: estimates delivered, and the
-    estimate lag p99 of the two-process graph and of the wayside process beside bare relays of the same
-    run. Met only with every estimate delivered, the lag p99 under 1 s and zero drops (issue 14)."""
+    estimate lag p99 of the wayside process (the graph as deployed) and of ingest and gust as two
+    processes beside bare relays of the same run. Met only with every estimate delivered, the lag p99
+    under 1 s and zero drops (issue 14)."""
     got, expected = load["estimates_received"], load["estimates_expected"]
     if not got:
         raise BenchError(f"graph load: no gust estimate came back from {sites} sites")
@@ -112,14 +113,14 @@ def load_rows(load: dict[str, Any], sites: int, duration_s: float) -> list[Row]:
         f"load_{sites}_sites", float(got), float(expected), unit="estimates",
         goal="all estimates delivered (ratio 1), lag p99 < 1 s, zero drops",
         met=bool(got >= expected - sites and load["lag_p99_s"] < 1.0 and load["drops_total"] == 0),
-        what=f"gust estimates from {case} (one ingest, one gust process)",
+        what=f"gust estimates from {case} (ingest, gust and predictor in one wayside process)",
         baseline_what="estimates the offered readings must produce (2 per site-second)",
         detail={k: load[k] for k in keys})]
     bare = load.get("bare_relays")
     if bare:
-        variants = [("", load, "one ingest, one gust process")]
-        if "wayside_process" in load:
-            variants.append(("_wayside", load["wayside_process"], "ingest and gust in one wayside process"))
+        variants = [("", load, "ingest, gust and predictor in one wayside process")]
+        if "two_processes" in load:
+            variants.append(("_two_processes", load["two_processes"], "ingest and gust as two processes"))
         for suffix, v, how in variants:
             rows.append(Row(
                 f"load_{sites}_sites{suffix}_lag_p99", v["lag_p99_s"], bare["lag_p99_s"], unit="s",
