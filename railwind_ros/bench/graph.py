@@ -396,9 +396,8 @@ def load(sites: int = 100, sensors: int = 3, rate_hz: float = 10.0, duration_s: 
 def _load(sites: int, sensors: int, rate_hz: float, duration_s: float, *, bare: bool,
           wayside: bool = False) -> dict[str, Any]:
     """Sustained load through one ingest and one gust process (``wayside``: one wayside process); the
-    load comes from a generator
-    process and is watched from this one (on an EventsExecutor, so the watcher's own executor is
-    not what is measured), so neither end is the bottleneck of the other.
+    load comes from a generator process and is watched from this one (on an EventsExecutor, so the
+    watcher's own executor is not what is measured), so neither end is the bottleneck of the other.
 
     Drops are counted hop by hop from the nodes' own ``/diagnostics``: readings offered by the
     generator against those ingest accepted (loss or rejection on ``/<site>/wind/raw``), accepted
