@@ -125,6 +125,14 @@ def spatial_average(speeds_mps: ArrayLike, axis: int = -1) -> NDArray[np.float64
     return cast("NDArray[np.float64]", np.sqrt(np.mean(u * u, axis=axis)))
 
 
+def spatial_average_of(speeds_mps: list[float]) -> float:
+    """Eq. (B1) for one instant: :func:`spatial_average` of a few plain floats, without numpy's
+    per-call cost (the streaming estimator's path, once per estimate). Same checks, same errors."""
+    if not speeds_mps or not all(0.0 <= u <= MAX_SPEED_MPS for u in speeds_mps):  # NaN fails too
+        return float(spatial_average(np.asarray(speeds_mps, dtype=float)))  # raises the GustError
+    return math.sqrt(sum(u * u for u in speeds_mps) / len(speeds_mps))
+
+
 def window_bounds(t_s: ArrayLike, *, window_s: float = 3.0) -> NDArray[np.intp]:
     """Index of the first sample inside the trailing window ``(t_i - window_s, t_i]`` of each t_i.
 
@@ -463,6 +471,23 @@ def wrap_angle(angle_rad: ArrayLike) -> NDArray[np.float64]:
     a = np.asarray(angle_rad, dtype=float)
     w = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
     return np.where(w == -np.pi, np.pi, w)
+
+
+def wrap_angle_of(angle_rad: float) -> float:
+    """:func:`wrap_angle` of one float (the same arithmetic, without numpy)."""
+    w = (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+    return math.pi if w == -math.pi else w
+
+
+def crosswind_of(speed_mps: float, direction_from_rad: float, track_bearing_rad: float) -> tuple[float, float]:
+    """:func:`crosswind` of plain floats, without numpy's per-call cost (the streaming estimator's
+    path, once per estimate). Same checks, same errors."""
+    if not (0.0 <= speed_mps <= MAX_SPEED_MPS and math.isfinite(direction_from_rad)
+            and math.isfinite(track_bearing_rad)):
+        cw, beta = crosswind(speed_mps, direction_from_rad, track_bearing_rad)  # raises the GustError
+        return float(cw), float(beta)
+    beta_w = wrap_angle_of(direction_from_rad - track_bearing_rad)
+    return speed_mps * math.sin(beta_w), beta_w
 
 
 def crosswind(

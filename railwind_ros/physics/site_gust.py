@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from railwind_ros.physics.anemometer import StreamingGust3s, crosswind, spatial_average
+from railwind_ros.physics.anemometer import StreamingGust3s, crosswind_of, spatial_average_of
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -295,18 +295,17 @@ class SiteGustEstimator:
                     detail.append(f"gust from the 2-out-of-{len(usable)} vote ({voted:.1f} m/s), not {ref}")
                 gust = voted
             trusted = [i for i in usable if i not in low]
-        speeds = np.array([self._sensors[i].last_speed for i in trusted])
-        u_sa = float(spatial_average(speeds))
+        # plain floats: a few values per estimate, where numpy's per-call cost was most of the time
+        speeds = [self._sensors[i].last_speed for i in trusted]
+        u_sa = spatial_average_of(speeds)
         inst_max = max(w.instantaneous_max_mps for w in usable.values())
-        dirs = np.array([self._sensors[i].last_direction for i in trusted])
-        ok_dir = np.isfinite(dirs)
-        if ok_dir.any():
-            w = speeds[ok_dir]
-            direction = float(
-                np.mod(np.arctan2((w * np.sin(dirs[ok_dir])).sum(), (w * np.cos(dirs[ok_dir])).sum()), 2 * np.pi)
-            )
-            cw, beta = crosswind(gust, direction, self.site.track_bearing_rad)
-            cw_f, beta_f = float(cw), float(beta)
+        vane = [(u, d) for u, d in zip(speeds, (self._sensors[i].last_direction for i in trusted), strict=True)
+                if math.isfinite(d)]
+        if vane:
+            # vector mean of the directions, weighted by speed
+            direction = math.atan2(sum(u * math.sin(d) for u, d in vane),
+                                   sum(u * math.cos(d) for u, d in vane)) % (2 * math.pi)
+            cw_f, beta_f = crosswind_of(gust, direction, self.site.track_bearing_rad)
         else:
             # no vane: assume the worst case, wind normal to the track (safe side)
             direction, cw_f, beta_f = math.nan, gust, math.pi / 2

@@ -15,9 +15,13 @@ from railwind_ros.physics.anemometer import (
     SiteCorrection,
     StreamingGust3s,
     crosswind,
+    crosswind_of,
     gust_3s,
     spatial_average,
+    spatial_average_of,
     window_counts,
+    wrap_angle,
+    wrap_angle_of,
 )
 
 
@@ -236,3 +240,46 @@ def test_eq_b2_gust_lies_between_window_min_and_max(dts: list[float], speeds: li
     for k in range(t.size):
         inside = (t > t[k] - 3.0 + 1e-6) & (t <= t[k])
         assert u[inside].min() - 1e-12 <= g[k] <= u[inside].max() + 1e-12
+
+
+# --- the streaming estimator's plain-float forms equal the array forms ------------------------
+speeds_ok = st.floats(0.0, 90.0)
+angles = st.floats(-20.0, 20.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(speeds_ok, min_size=1, max_size=8))
+def test_spatial_average_of_floats_is_eq_b1(speeds: list[float]) -> None:
+    assert spatial_average_of(speeds) == pytest.approx(float(spatial_average(np.array(speeds))), rel=1e-12, abs=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(speeds_ok, angles, angles)
+def test_crosswind_of_floats_is_crosswind(u: float, direction: float, bearing: float) -> None:
+    cw, beta = crosswind(u, direction, bearing)
+    got_cw, got_beta = crosswind_of(u, direction, bearing)
+    assert got_beta == pytest.approx(float(beta), abs=1e-12)
+    assert got_cw == pytest.approx(float(cw), abs=1e-9)
+    assert -math.pi < got_beta <= math.pi
+
+
+@pytest.mark.parametrize("a", [-math.pi, math.pi, 3 * math.pi, 0.0, -0.0, 1e-300, -7.5, 2 * math.pi])
+def test_wrap_angle_of_float_is_wrap_angle(a: float) -> None:
+    assert wrap_angle_of(a) == float(wrap_angle(a))
+
+
+@pytest.mark.parametrize("speeds", [[], [math.nan], [-1.0, 3.0], [91.0], [math.inf]])
+def test_spatial_average_of_bad_floats_raises_as_eq_b1(speeds: list[float]) -> None:
+    with pytest.raises(GustError):
+        spatial_average(np.array(speeds) if speeds else np.zeros((0,)))
+    with pytest.raises(GustError):
+        spatial_average_of(speeds)
+
+
+@pytest.mark.parametrize("args", [(math.nan, 1.0, 0.0), (-1.0, 1.0, 0.0), (95.0, 1.0, 0.0), (10.0, math.inf, 0.0),
+                                  (10.0, 1.0, math.nan)])
+def test_crosswind_of_bad_floats_raises_as_crosswind(args: tuple[float, float, float]) -> None:
+    with pytest.raises(GustError):
+        crosswind(*args)
+    with pytest.raises(GustError):
+        crosswind_of(*args)
