@@ -2,12 +2,15 @@
 sustained load of many sites.
 
 Latency: a driver in this process publishes anemometer samples on ``/bench/wind/raw``; they go
-ingest -> gust -> predictor -> warning (four node processes, five topics) and the driver times each
+through the wayside process (ingest, gust, predictor) to the warning node and the driver times each
 warning it receives back, matched by stamp, against when the sample left. The site has one
 anemometer and samples are 0.5 s apart in sample time, so every sample completes one gust estimate,
-one prediction and (``publish_all``) one warning. The baselines, measured in the same run, are chains
-of four bare rclpy relay processes over the same number of topics: "typed" relays take each message
-(deserialised) and publish it on, as any node must; "raw" relays pass the serialized bytes through.
+one prediction and (``publish_all``) one warning. The baseline is a chain of four bare rclpy relay
+processes, one per stage (ingest, gust, predictor, warning), over five topics: "typed" relays take
+each message (deserialised) and publish it on, as any node must; "raw" relays pass the serialized
+bytes through. The chains are driven in turns (2 to 4 blocks each, see :func:`latency`), so the noise
+of a shared machine falls on each alike; the graph as five processes comes after, in turns with the
+four typed relays again.
 
 Load: ``sites`` sites x 3 anemometers x ``rate_hz`` samples into one ingest and one gust process;
 reported: messages offered and estimates received against expected, the lag of the estimates
@@ -108,14 +111,16 @@ def _note_arrival(recv: dict[int, float], m: Any) -> None:
     recv.setdefault(m.header.stamp.sec, time.monotonic())
 
 
-def _drive(node: Any, pub: Any, make: Any, n: int, rate_hz: float, recv: dict[int, float]) -> dict[int, float]:
+def _drive(node: Any, pub: Any, make: Any, ks: range, rate_hz: float, recv: dict[int, float]) -> dict[int, float]:
+    """Publish ``make(k)`` for every k of ``ks`` at ``rate_hz``; wait (at most 3 s) for them to come
+    back into ``recv``; the send time of each."""
     import rclpy
 
     sent: dict[int, float] = {}
     period = 1.0 / rate_hz
     t0 = time.monotonic()
-    for k in range(n):
-        target = t0 + k * period
+    for i, k in enumerate(ks):
+        target = t0 + i * period
         while True:
             now = time.monotonic()
             if now >= target:
@@ -126,77 +131,85 @@ def _drive(node: Any, pub: Any, make: Any, n: int, rate_hz: float, recv: dict[in
         pub.publish(msg)
         rclpy.spin_once(node, timeout_sec=0)
     end = time.monotonic() + 3.0
-    while time.monotonic() < end and len(recv) < n:
+    while time.monotonic() < end and any(k not in recv for k in ks):
         rclpy.spin_once(node, timeout_sec=0.01)
     return sent
 
 
+class _Chain:
+    """One chain under test, up and warmed: its processes, the driver's publisher into it, the
+    arrivals out of it (by sample number), and the latencies of the samples it was driven with."""
+
+    def __init__(self, name: str, procs: list[subprocess.Popen], pub: Any, make: Any, recv: dict[int, float],
+                 *, first_k: int, cleanup: Any = None, labels: list[str] | None = None) -> None:
+        self.name, self.procs, self.pub, self.make, self.recv = name, procs, pub, make, recv
+        self.labels = labels or [f"{name}_{i}" for i in range(len(procs))]  # each process's name
+        self.next_k, self.cleanup = first_k, cleanup
+        self.lat: list[float] = []
+        self.driven = 0
+
+    def measure(self, node: Any, n: int, rate_hz: float, *, warm: int = 0) -> None:
+        """Drive ``n`` timed samples, after ``warm`` untimed ones."""
+        if warm:
+            _drive(node, self.pub, self.make, range(self.next_k, self.next_k + warm), rate_hz, self.recv)
+            self.next_k += warm
+        ks = range(self.next_k, self.next_k + n)
+        self.next_k += n
+        sent = _drive(node, self.pub, self.make, ks, rate_hz, self.recv)
+        self.lat += [self.recv[k] - sent[k] for k in ks if k in self.recv and k in sent]
+        self.driven += n
+
+    def result(self, what: str) -> dict[str, Any]:
+        res: dict[str, Any] = _percentiles(self.lat, what)
+        res["lost"] = self.driven - len(self.lat)
+        return res
+
+    def stop(self) -> None:
+        _stop(self.procs)
+        if self.cleanup is not None:
+            self.cleanup()
+
+
+#: Untimed samples before each timed block of a relay chain: the first after a chain sat idle while
+#: the others ran are slower (caches, a sleeping executor), an artefact of taking turns.
+BLOCK_WARM = 25
+
+
 def latency(n: int = 10_000, rate_hz: float = 200.0, *, extras: bool = True) -> dict[str, Any]:
     """Median and p99 latency of the railwind chain (the wayside graph: ingest, gust and predictor in
-    one process, then warning) and of a bare relay chain of 4 typed relays (one per stage), same run;
-    with ``extras`` also 4 raw-bytes relays, 2 typed relays (the wayside graph's own DDS hops: what
-    railwind's work costs beyond them) and the graph as five processes (each about 15 s more)."""
+    one process, then warning) and of a bare relay chain of 4 typed relays (one per stage), in turns
+    in the same run; with ``extras`` also 4 raw-bytes relays and 2 typed relays (the wayside graph's
+    own DDS hops: what railwind's work costs beyond them) in the same turns, and then the graph as
+    five processes in turns with the 4 typed relays again (about 2 min more at full size).
+
+    Turns: 2 to 4 blocks of samples per chain, the order reversed every block, so a noisy minute of a
+    shared machine falls on every chain alike. The relays stay up throughout (idle, they cost
+    nothing); the railwind processes are started afresh for each of their blocks and stopped after
+    it, so their timers, diagnostics and journal commits never run during the relays' turns.
+    """
     import rclpy
 
     __import__("railwind_ros.monitoring.security").monitoring.security.ensure_key_file(
         notice=print
     )  # nodes sign: a dev key if none
-    from railwind_msgs.msg import AnemometerReading
-
-    from railwind_ros.nodes.common import READINGS_QOS
 
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
         site = _site(Path(tmp), "bench", 1)
         env = dict(os.environ)
         env["ROS_DOMAIN_ID"] = str(60 + os.getpid() % 60)
-        # no warning journal kept from an earlier run (it restores its train's warnings and clear, whose
-        # stamps this run's samples reuse: matched as negative latencies); each chain gets its own below
-        env["RAILWIND_STATE_DIR"] = str(Path(tmp) / "state")
         os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
         rclpy.init()
         node = rclpy.create_node("bench_driver")
+        up: list[_Chain] = []
         try:
-            # --- baselines: four bare relays over five topics, raw bytes and typed messages -----
-            def reading(k: int) -> AnemometerReading:
-                m = AnemometerReading(site_id="bench", sensor_id="a0", speed_mps=10.0 + (k % 97) * 1e-3)
-                m.header.stamp.sec = k
-                return m
-
-            # (name, message kind, relays): 4 relays are the issue's baseline (one per stage: ingest,
-            # gust, predictor, warning); 2 relays make the same DDS hops as the wayside graph
-            chains = [("bare_chain_typed", "typed", 4)]
+            # baselines: (name, message kind, relays); 4 relays are the issue's baseline (one per stage:
+            # ingest, gust, predictor, warning); 2 relays make the same DDS hops as the wayside graph
+            specs = [("bare_chain_typed", "typed", 4)]
             if extras:
-                chains += [("bare_chain_raw", "raw", 4), ("bare_chain_typed_2_relays", "typed", 2)]
-            for name, kind, relays in chains:
-                topics = [f"/bench/{name}{i}" for i in range(relays + 1)]
-                procs = [subprocess.Popen([sys.executable, "-m", "railwind_ros.bench.graph", "relay", topics[i],
-                                           topics[i + 1], kind], env=env) for i in range(relays)]
-                try:
-                    recv: dict[int, float] = {}
-                    node.create_subscription(
-                        AnemometerReading,
-                        topics[-1],
-                        functools.partial(_note_arrival, recv),
-                        READINGS_QOS,
-                    )
-                    pub = node.create_publisher(AnemometerReading, topics[0], READINGS_QOS)
-                    _wait(
-                        node,
-                        lambda p=pub, t=topics: p.get_subscription_count() >= 1 and node.count_publishers(t[-1]) >= 1,
-                    )
-                    sent = _drive(node, pub, reading, n + 200, rate_hz, recv)
-                    out[name] = _percentiles(
-                        [recv[k] - sent[k] for k in recv if k in sent and k >= 200], f"bare {kind} relay chain"
-                    )
-                    out[name]["relays"] = relays
-                    out[name]["peak_rss_mib"] = _peak_rss_mib(procs)
-                finally:
-                    _stop(procs)
-
-            # --- railwind: the graph as `railwind demo` and a wayside host run it (ingest, gust and
-            # predictor in one wayside process, then warning), and as five processes (ingest -> gust
-            # -> predictor -> warning over DDS) -------------------------------------------------------
+                specs += [("bare_chain_raw", "raw", 4), ("bare_chain_typed_2_relays", "typed", 2)]
+            bare = {name: _bare_chain(node, name, kind, relays, env, rate_hz) for name, kind, relays in specs}
+            up += bare.values()
             base = [sys.executable, "-m"]
             args = ["--ros-args", "-p", f"site_files:=[{site}]", "--log-level", "warn"]
             warning = ("warning", ["-p", "publish_all:=true", "-p", "prediction_timeout_s:=30.0"])
@@ -204,37 +217,105 @@ def latency(n: int = 10_000, rate_hz: float = 200.0, *, extras: bool = True) -> 
                 ("railwind_chain", (("wayside", ["-p", "udp:=false"]), ("trains", []), warning)),
                 ("railwind_chain_separate", (("ingest", ["-p", "udp:=false"]), ("gust", []), ("trains", []),
                                              ("predictor", []), warning)))
+            blocks = max(2, min(4, n // 1000))
+            k0 = 0  # sample numbers (stamps) go on from block to block: no warning of an earlier one matches
             for variant, nodes in variants if extras else variants[:1]:
-                # each variant its own fresh warning journal: the second restored the first's train
-                # (same id, same stamps) and was matched as negative latencies
-                fresh = {**env, "RAILWIND_STATE_DIR": str(Path(tmp) / f"state-{variant}")}
-                out[variant] = _railwind_chain(node, [[*base, f"railwind_ros.nodes.{nm}", *args, *extra]
-                                                      for nm, extra in nodes], fresh, n, rate_hz)
+                commands = [[*base, f"railwind_ros.nodes.{nm}", *args, *extra] for nm, extra in nodes]
+                beside = list(bare.values()) if variant == "railwind_chain" else [bare["bare_chain_typed"]]
+                for c in beside:
+                    c.lat, c.driven = [], 0  # this variant's turns only
+                lat: list[float] = []
+                driven, rss = 0, {}
+                for b in range(blocks):
+                    per = n // blocks + (1 if b < n % blocks else 0)
+                    relays_first = b % 2 == 1
+                    if relays_first:
+                        for c in beside:
+                            c.measure(node, per, rate_hz, warm=BLOCK_WARM)
+                    # a fresh warning journal each time: a restored warning's stamp is an earlier sample's
+                    fresh = {**env, "RAILWIND_STATE_DIR": str(Path(tmp) / f"state-{variant}-{b}")}
+                    ours = _railwind_chain(node, variant, commands, fresh, rate_hz, first_k=k0)
+                    up.append(ours)
+                    ours.measure(node, per, rate_hz)
+                    k0 = ours.next_k
+                    lat += ours.lat
+                    driven += ours.driven
+                    rss = dict(zip(ours.labels, _peak_rss_mib(ours.procs), strict=True))
+                    ours.stop()
+                    up.remove(ours)
+                    if not relays_first:
+                        for c in beside:
+                            c.measure(node, per, rate_hz, warm=BLOCK_WARM)
+                out[variant] = _percentiles(lat, "railwind chain")
+                out[variant]["lost"] = driven - len(lat)
+                out[variant]["peak_rss_mib"] = rss
+                out[variant]["blocks"] = blocks
+                if variant == "railwind_chain":
+                    for name, c in bare.items():
+                        out[name] = c.result(f"bare {name} relay chain")
+                        out[name]["relays"] = len(c.procs)
+                        out[name]["peak_rss_mib"] = _peak_rss_mib(c.procs)
+                else:
+                    out["bare_chain_typed_beside_separate"] = bare["bare_chain_typed"].result("bare relay chain")
         finally:
+            for c in up:
+                c.stop()
             node.destroy_node()
             rclpy.try_shutdown()
-    bare, ours = out["bare_chain_typed"], out["railwind_chain"]
-    out["ratio_median"] = ours["median_us"] / bare["median_us"]
-    out["ratio_p99"] = ours["p99_us"] / bare["p99_us"]
+    bare_t, ours_r = out["bare_chain_typed"], out["railwind_chain"]
+    out["ratio_median"] = ours_r["median_us"] / bare_t["median_us"]
+    out["ratio_p99"] = ours_r["p99_us"] / bare_t["p99_us"]
     if extras:
-        out["ratio_median_vs_raw_relays"] = ours["median_us"] / out["bare_chain_raw"]["median_us"]
-        out["ratio_p99_vs_raw_relays"] = ours["p99_us"] / out["bare_chain_raw"]["p99_us"]
+        out["ratio_median_vs_raw_relays"] = ours_r["median_us"] / out["bare_chain_raw"]["median_us"]
+        out["ratio_p99_vs_raw_relays"] = ours_r["p99_us"] / out["bare_chain_raw"]["p99_us"]
         same = out["bare_chain_typed_2_relays"]  # the same DDS hops as ours: what railwind's own work costs
-        out["ratio_median_vs_same_hops"] = ours["median_us"] / same["median_us"]
-        out["ratio_p99_vs_same_hops"] = ours["p99_us"] / same["p99_us"]
-        sep = out["railwind_chain_separate"]
-        out["ratio_median_separate"] = sep["median_us"] / bare["median_us"]
-        out["ratio_p99_separate"] = sep["p99_us"] / bare["p99_us"]
+        out["ratio_median_vs_same_hops"] = ours_r["median_us"] / same["median_us"]
+        out["ratio_p99_vs_same_hops"] = ours_r["p99_us"] / same["p99_us"]
+        sep, beside_sep = out["railwind_chain_separate"], out["bare_chain_typed_beside_separate"]
+        out["ratio_median_separate"] = sep["median_us"] / beside_sep["median_us"]
+        out["ratio_p99_separate"] = sep["p99_us"] / beside_sep["p99_us"]
     out["goal"] = ("median and p99 at most 1.5x the bare chain (4 typed relays, one per stage: take the message, "
-                   "publish it on; the raw-bytes relays, 2 typed relays making our DDS hops, and the graph "
-                   "as five processes are reported beside)")
+                   "publish it on), in turns in the same run; the raw-bytes relays, 2 typed relays making our "
+                   "DDS hops, and the graph as five processes are reported beside")
     out["met"] = bool(out["ratio_median"] <= 1.5 and out["ratio_p99"] <= 1.5)
     return out
 
 
-def _railwind_chain(node: Any, commands: list[list[str]], env: dict[str, str], n: int,
-                    rate_hz: float) -> dict[str, Any]:
-    """Sample-to-warning latency through the node processes of ``commands`` (one train approaching)."""
+def _bare_chain(node: Any, name: str, kind: str, relays: int, env: dict[str, str], rate_hz: float) -> _Chain:
+    """``relays`` bare relay processes over ``relays + 1`` topics, up and warmed (200 samples)."""
+    from railwind_msgs.msg import AnemometerReading
+
+    from railwind_ros.nodes.common import READINGS_QOS
+
+    def reading(k: int) -> AnemometerReading:
+        m = AnemometerReading(site_id="bench", sensor_id="a0", speed_mps=10.0 + (k % 97) * 1e-3)
+        m.header.stamp.sec = k
+        return m
+
+    topics = [f"/bench/{name}{i}" for i in range(relays + 1)]
+    procs = [subprocess.Popen([sys.executable, "-m", "railwind_ros.bench.graph", "relay", topics[i],
+                               topics[i + 1], kind], env=env) for i in range(relays)]
+    recv: dict[int, float] = {}
+    sub = node.create_subscription(AnemometerReading, topics[-1], functools.partial(_note_arrival, recv),
+                                   READINGS_QOS)
+    pub = node.create_publisher(AnemometerReading, topics[0], READINGS_QOS)
+
+    def cleanup() -> None:
+        node.destroy_subscription(sub)
+        node.destroy_publisher(pub)
+
+    chain = _Chain(name, procs, pub, reading, recv, first_k=200, cleanup=cleanup)
+    if not _wait(node, lambda: pub.get_subscription_count() >= 1 and node.count_publishers(topics[-1]) >= 1):
+        chain.stop()
+        raise BenchError(f"graph latency: the {name} relays did not come up within 30 s")
+    _drive(node, pub, reading, range(200), rate_hz, recv)  # warm-up, not timed
+    return chain
+
+
+def _railwind_chain(node: Any, name: str, commands: list[list[str]], env: dict[str, str], rate_hz: float,
+                    *, first_k: int = 0) -> _Chain:
+    """The node processes of ``commands`` up, one train approaching, warmed (200 samples from
+    sample ``first_k`` on; the timed ones follow)."""
     from railwind_msgs.msg import AnemometerReading, TrainApproach, WheelUnloadingWarning
 
     from railwind_ros.nodes.common import ALERT_QOS, READINGS_QOS
@@ -242,62 +323,50 @@ def _railwind_chain(node: Any, commands: list[list[str]], env: dict[str, str], n
     from railwind_ros.nodes.trains import APPROACH_TOPIC, TRAINS_QOS
 
     procs = [subprocess.Popen(cmd, env=env) for cmd in commands]
-    subs: list[object] = []
-    pubs: list[object] = []
+    recv: dict[int, float] = {}
+
+    def on_warning(m: WheelUnloadingWarning) -> None:
+        recv.setdefault(round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - 1000.0) / 0.5), time.monotonic())
+
+    sub = node.create_subscription(WheelUnloadingWarning, "/railwind/alerts", on_warning, ALERT_QOS)
+    raw = secure_publisher(node, AnemometerReading, "/bench/wind/raw", READINGS_QOS)
+    trains = secure_publisher(node, TrainApproach, APPROACH_TOPIC, TRAINS_QOS)
+
+    def cleanup() -> None:
+        node.destroy_subscription(sub)
+        node.destroy_publisher(raw)
+        node.destroy_publisher(trains)
+
+    def sample(k: int) -> AnemometerReading:
+        m = AnemometerReading(site_id="bench", sensor_id="a0", speed_mps=10.0 + (k % 97) * 1e-3,
+                              direction_from_north_cw_rad=math.pi / 2, height_m=5.0)
+        t = 1000.0 + 0.5 * k
+        m.header.stamp.sec = int(t)
+        m.header.stamp.nanosec = round((t - int(t)) * 1e9)
+        return m
+
+    warm = 200
+    chain = _Chain(name, procs, raw, sample, recv, first_k=first_k + warm, cleanup=cleanup,
+                   labels=[c[2].rsplit(".", 1)[-1] for c in commands])
     try:
-        recv2: dict[int, float] = {}
-
-        def on_warning(m: WheelUnloadingWarning) -> None:
-            k = round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - 1000.0) / 0.5)
-            recv2.setdefault(k, time.monotonic())
-
-        subs.append(node.create_subscription(WheelUnloadingWarning, "/railwind/alerts", on_warning, ALERT_QOS))
-        raw = secure_publisher(node, AnemometerReading, "/bench/wind/raw", READINGS_QOS)
-        trains = secure_publisher(node, TrainApproach, APPROACH_TOPIC, TRAINS_QOS)
-        pubs += [raw, trains]
-        _wait(node, lambda: raw.get_subscription_count() >= 1 and trains.get_subscription_count() >= 1
-              and node.count_publishers("/railwind/alerts") >= 1 and node.count_subscribers("/bench/trains") >= 2)
+        if not _wait(node, lambda: raw.get_subscription_count() >= 1 and trains.get_subscription_count() >= 1
+                     and node.count_publishers("/railwind/alerts") >= 1
+                     and node.count_subscribers("/bench/trains") >= 2):
+            raise BenchError(f"graph latency: the {name} processes did not come up within 30 s")
         ta = TrainApproach(
             train_id="B1", vehicle_type="e233", site_id="bench", speed_mps=25.0, eta_s=7000.0, direction=1
         )
-        ta.header.stamp.sec = 1000  # data time, as the samples (t = 1000 s on); not the wall clock
+        ta.header.stamp.sec = int(1000 + 0.5 * first_k)  # data time, as the samples; not the wall clock
         trains.publish(ta)
         _wait(node, lambda: False, 1.0)
-
-        def sample(k: int) -> AnemometerReading:
-            m = AnemometerReading(site_id="bench", sensor_id="a0", speed_mps=10.0 + (k % 97) * 1e-3,
-                                  direction_from_north_cw_rad=math.pi / 2, height_m=5.0)
-            t = 1000.0 + 0.5 * k
-            m.header.stamp.sec = int(t)
-            m.header.stamp.nanosec = round((t - int(t)) * 1e9)
-            return m
-
         # The first samples load vehicle and aerodynamic tables in the predictor: not timed, and the
         # timed ones start once the warm-up's warnings are through (a loaded machine can take seconds).
-        warm = 200
-        _drive(node, raw, sample, warm, rate_hz, recv2)
-        _wait(node, lambda: sum(1 for k in recv2 if k < warm) >= warm - 1, 30.0)
-        recv_timed: dict[int, float] = {}
-
-        def on_timed(m: WheelUnloadingWarning) -> None:
-            k = round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - 1000.0) / 0.5) - warm
-            if k >= 0:
-                recv_timed.setdefault(k, time.monotonic())
-
-        subs.append(node.create_subscription(WheelUnloadingWarning, "/railwind/alerts", on_timed, ALERT_QOS))
-        node.destroy_subscription(subs.pop(0))
-        sent2 = _drive(node, raw, lambda k: sample(k + warm), n, rate_hz, recv_timed)
-        lat = [recv_timed[k] - sent2[k] for k in recv_timed if k in sent2]
-        res: dict[str, Any] = _percentiles(lat, "railwind chain")
-        res["lost"] = n - len(lat)
-        res["peak_rss_mib"] = dict(zip([c[2].rsplit(".", 1)[-1] for c in commands], _peak_rss_mib(procs), strict=True))
-        return res
-    finally:
-        _stop(procs)
-        for sub in subs:
-            node.destroy_subscription(sub)
-        for pub in pubs:
-            node.destroy_publisher(pub)
+        _drive(node, raw, sample, range(first_k, first_k + warm), rate_hz, recv)
+        _wait(node, lambda: sum(1 for k in recv if first_k <= k < first_k + warm) >= warm - 1, 30.0)
+    except BaseException:
+        chain.stop()
+        raise
+    return chain
 
 
 def _wait(node: Any, cond: Any, timeout: float = 30.0) -> bool:
