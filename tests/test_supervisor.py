@@ -339,7 +339,12 @@ def test_sixth_crash_leaves_other_site_running_and_affected_site_fail_safe(tmp_p
         assert w1["level"] in ("RESTRICT", "STOP"), w1
         assert not w1["fail_safe"] or "wind data DEGRADED" in w1["reason"], w1
         sites = {s["site_id"]: s for s in snap["sites"]}
-        assert sites["windy"]["communication"] and sites["windy"]["quality"] == "OK"
+        # the same honest cause as above for the snapshot's one estimate (seen once in a fresh-clone run:
+        # DEGRADED at that instant, after four fresh OK ones); any other quality is a failure
+        windy = sites["windy"]
+        assert windy["communication"], windy
+        assert windy["quality"] == "OK" or (windy["quality"] == "DEGRADED"
+                                            and windy["quality_detail"].startswith("few samples in window")), windy
         assert not sites["calm"]["communication"] and "gust_3s_mps" not in sites["calm"]
         assert snap["status"] == "warnings"
     finally:
