@@ -1,8 +1,9 @@
 """`railwind demo`: the main job on the bundled field-test bag, in real processes over real DDS.
 
 1. starts the node graph for the bag's site as a wayside computer runs it (`railwind launch
-   --wayside`: ingest and gust in one ``wayside`` process, readings handed over in memory; trains,
-   predictor and warning one process each; ``--separate-processes``: ingest and gust apart too);
+   --wayside`: ingest, gust and predictor in one ``wayside`` process, readings and estimates handed
+   over in memory; trains and warning one process each; ``--separate-processes``: one process per
+   node);
 2. starts `railwind bag record` on the outputs (gust estimates, predictions, operator alerts,
    diagnostics) into ``results/demo-<time>/``;
 3. replays the commuter field-test bag (4 h of natural wind, 237 E233 passages) with
@@ -324,7 +325,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rate", type=RATE, default=200.0,
                    help="replay speed, x real time (default: %(default)s, lossless on a 2-core machine; README)")
     p.add_argument("--separate-processes", action="store_true",
-                   help="run ingest and gust as two processes joined by the readings topic (one DDS hop more per "
+                   help="run ingest, gust and predictor as separate processes joined by DDS (two hops more per "
                         "reading: lossless at x100, not at x200 on a 2-core machine) instead of one wayside process")
     p.add_argument("--results", default="results", help="folder for the recorded outputs (default: %(default)s)")
     p.add_argument("--max-rows", type=integer(0, 100_000, "rows"), default=25,

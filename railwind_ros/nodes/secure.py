@@ -66,8 +66,9 @@ class NodeSecurity:
         from railwind_ros.nodes.diagnostics import WindowRates
 
         self._rates = WindowRates(10.0)
-        #: the longest a verified message waited from its DDS write to its handling [s] (writer's
-        #: wall clock against this host's: one clock on one host), since :meth:`take_input_delay_s`
+        #: the longest a verified message of any of this node's subscriptions waited from its DDS
+        #: write to its handling [s] (writer's wall clock against this host's: one clock on one host;
+        #: transient-local history counts its age), since :meth:`take_input_delay_s`
         self.input_delay_max_s = 0.0
 
     def take_input_delay_s(self) -> float:
