@@ -140,3 +140,26 @@ def test_calibration_on_the_real_iowa_records() -> None:
     assert all(r.n >= 70 for r in rows)
     for r in rows:
         assert r.ok, f"p = {r.p}: {r.exceeded}/{r.n} exceeded, 99 % interval [{r.ci_low:.3f}, {r.ci_high:.3f}]"
+
+
+def test_every_record_channel_is_loaded_and_reported_beside_the_test_set() -> None:
+    """All 17 record channels (5 sonics, 12 cups) load with their heights and rates; the bench's
+    rows on them are reported with the interval verdict, never as a goal met or missed."""
+    from railwind_ros.analysis.forecast_calibration import REALDATA, load_iowa
+    from railwind_ros.bench.policies import EVERY_RECORD_HORIZONS_S, _every_record_rows
+
+    if not REALDATA.is_dir():
+        pytest.skip(f"real records not found at {REALDATA}")
+    test_set = load_iowa()
+    every = load_iowa(every_cup=True)
+    assert [c.name for c in every[: len(test_set)]] == [c.name for c in test_set]
+    assert len(every) == 17 and len({c.name for c in every}) == 17
+    assert sorted({c.height_m for c in every}) == [5.0, 10.0, 20.0, 40.0, 80.0, 120.0]
+    cups = [c for c in every if c.name.startswith("cup")]
+    assert len(cups) == 12 and all(c.rate_hz == 1.0 and c.t_s.size == 600 for c in cups)
+    assert all(np.nanmax(c.speed_mps) < 20.0 and np.nanmin(c.speed_mps) >= 0.0 for c in cups)
+    rows = _every_record_rows()
+    assert len(rows) == 3 * len(EVERY_RECORD_HORIZONS_S)
+    for r in rows:
+        assert r["met"] is None and isinstance(r["inside_interval"], bool)
+        assert 0.0 <= r["ours"] <= 1.0 and r["repeats"] > 0

@@ -83,8 +83,15 @@ def _read(path: Path) -> tuple[list[str], np.ndarray, np.ndarray]:
     return head[1:], t - t[0], vals
 
 
-def load_iowa(root: Path = REALDATA) -> list[Channel]:
-    """Sonic horizontal speeds at 5, 10, 20, 40, 80 m (20 Hz) and the 120 m cup (1 Hz, NW boom)."""
+def load_iowa(root: Path = REALDATA, *, every_cup: bool = False) -> list[Channel]:
+    """Sonic horizontal speeds at 5, 10, 20, 40, 80 m (20 Hz) and the 120 m cup (1 Hz, NW boom):
+    one instrument per height, the set the calibration test judges.
+
+    ``every_cup``: all 12 cups as well (both booms at 120, 80, 40, 20, 10 and 5 m), 17 channels. Two
+    or three instruments at one height see the same gusts, so their horizons are far from
+    independent and the binomial interval is too narrow for them; reported beside the test's set
+    (``railwind bench policies``), not judged by the test.
+    """
     out = []
     names, t, v = _read(root / SONIC)
     for h in (5, 10, 20, 40, 80):
@@ -92,6 +99,11 @@ def load_iowa(root: Path = REALDATA) -> list[Channel]:
         out.append(Channel(f"sonic {h} m", float(h), t, np.hypot(ux, uy), 20.0))
     names, t, v = _read(root / CUPS)
     out.append(Channel("cup 120 m", 120.0, t, v[:, names.index("WS_120m_NWht")], 1.0))
+    if every_cup:
+        for name in names:
+            if name.startswith("WS_") and name != "WS_120m_NWht":
+                _, height, boom = name.split("_")
+                out.append(Channel(f"cup {height[:-1]} m {boom}", float(height[:-1]), t, v[:, names.index(name)], 1.0))
     return out
 
 

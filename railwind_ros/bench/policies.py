@@ -9,7 +9,10 @@ Goals:
   of the pairs and scaled to all of them (``unscreened_truth_s_estimate``, labelled so).
 - The gust forecast calibrated on the real Iowa records: for each nominal exceedance probability,
   the fraction of 40-s horizons whose observed largest 3-s gust exceeded the forecast, with its 99 %
-  Clopper-Pearson interval (``railwind_ros/analysis/forecast_calibration.py``).
+  Clopper-Pearson interval (``railwind_ros/analysis/forecast_calibration.py``). Beside it, reported
+  and not a goal: the same count on all 17 record channels (every cup too) at 40-s and 120-s
+  horizons, where the forecast's 1 % level is exceeded 4-7 % of the time (the tail of real wind is
+  heavier than the model's, or the record's rising mean; 10 minutes of record cannot tell which).
 
 ``--quick`` uses the 20-min faulty-sensors bag instead of the 4-h commuter bag.
 """
@@ -147,6 +150,34 @@ def rows(size: str = "quick") -> list[dict]:
                 "name": f"forecast_exceedance_p{r.p:g}", "ours": r.fraction, "baseline": r.p, "unit": "1",
                 "goal": f"inside the 99 % interval [{r.ci_low:.3f}, {r.ci_high:.3f}] of {r.n} horizons",
                 "met": bool(r.ok), "what": "fraction of 40-s horizons (Iowa records) above the forecast",
+                "baseline_what": "nominal exceedance probability", "repeats": r.n,
+            })
+        out += _every_record_rows()
+    return out
+
+
+#: Horizons of the wider calibration: the decision that counts (about 40 s: the alert margin and the
+#: passage) and a train's first report (about 130 s: 90 s ahead, plus both).
+EVERY_RECORD_HORIZONS_S = (40.0, 120.0)
+
+
+def _every_record_rows() -> list[dict]:
+    """The same count on all 17 channels of the records (every cup as well), at the shortest and the
+    longest horizon the predictor uses. Instruments at one height see the same gusts, so the
+    interval (which assumes independent horizons) is too narrow here: a row outside it is a warning
+    about the forecast's tail on real wind, not a settled verdict; reported, not the test's goal."""
+    from railwind_ros.analysis.forecast_calibration import calibrate, load_iowa
+
+    out = []
+    channels = load_iowa(every_cup=True)
+    for horizon in EVERY_RECORD_HORIZONS_S:
+        for r in calibrate(channels, horizon=horizon, probabilities=(0.1, 0.05, 0.01)):
+            out.append({
+                "name": f"forecast_exceedance_every_record_{horizon:g}s_p{r.p:g}", "ours": r.fraction,
+                "baseline": r.p, "unit": "1", "met": None, "inside_interval": bool(r.ok),
+                "goal": (f"reported, not a goal: 99 % interval [{r.ci_low:.3f}, {r.ci_high:.3f}] of {r.n} horizons "
+                         "if they were independent (they are not: several instruments a height)"),
+                "what": f"fraction of {horizon:g}-s horizons above the forecast, {len(channels)} record channels",
                 "baseline_what": "nominal exceedance probability", "repeats": r.n,
             })
     return out
