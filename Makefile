@@ -31,12 +31,14 @@ export PYTHONDONTWRITEBYTECODE := 1
 help:
 	@echo "make demo    run the main job on the bundled bag (sets up .venv first)"
 	@echo "make test    run the test suite (sets up .venv first)"
+	@echo "make venv    set up .venv only (ROS 2, railwind_msgs, railwind); a second call installs nothing"
 	@echo "make lint    ruff and mypy (make test runs it first)"
 	@echo "make bench   run the benchmarks (railwind bench)"
 	@echo "make system-deps   apt-get install the system tools the set-up needs (root)"
 	@echo "make clean   remove .venv and build/"
 
-venv: $(STAMP_MSGS)
+# .venv alone: ROS 2, railwind_msgs and railwind with its test tools (what demo and test start with).
+venv: $(STAMP_MSGS) $(STAMP_PKG)
 
 # Installs the missing ones of SYSTEM_PACKAGES (command:package) with apt-get when run as root; otherwise
 # names them. Re-checked when the Makefile changes; a second call does nothing.
