@@ -22,8 +22,9 @@ def test_compare_policies_json_has_a_member_per_policy_with_the_three_scores(
     out = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(f"not strict JSON: {c}"))
     assert out["truth"]["max_mbs_over_qsa"] is None
     for name in ("fixed_rule", "railwind"):
-        assert set(out[name]) == {"restricted_time_s", "trains_restricted", "missed_dangers", "unjudged"}
-        assert out[name]["restricted_time_s"] >= 0
+        assert set(out[name]) == {"restricted_time_s", "speed_taken_time_s", "trains_restricted", "missed_dangers",
+                                  "unjudged"}
+        assert 0 <= out[name]["speed_taken_time_s"] <= out[name]["restricted_time_s"]
     assert out["passages"] == 9 and out["danger_model"] == "qsa"
 
 

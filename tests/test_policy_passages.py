@@ -4,12 +4,20 @@ with one known danger and one known safe passage."""
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from railwind_ros.analysis.policy_compare import danger_count, passage_rows, replay, score, true_ratios
+from railwind_ros.analysis.policy_compare import (
+    _speed_taken,
+    danger_count,
+    passage_rows,
+    replay,
+    score,
+    true_ratios,
+)
 from railwind_ros.bag.generate import Passage, write_scenario
 from railwind_ros.cli import main
 from railwind_ros.monitoring.policy import FixedRulePolicy, PhysicsPolicy
@@ -84,6 +92,28 @@ def test_a_slowed_train_whose_ratio_is_still_over_the_limit_is_a_miss(bag: Path)
     assert row["slow_d_true"] > 0.9 and row["slow_outcome"] == "missed"
     assert score(passages, restricted, 0.9)["slow"] == {"restricted_time_s": restricted["slow"], "trains_restricted": 1,
                                                         "missed_dangers": 1, "unjudged": 0}
+
+
+def test_speed_weighted_time_counts_the_share_of_speed_a_restriction_takes(bag: Path) -> None:
+    """A rule that restricts 80 km/h trains to 75 km/h takes 1/16 of their speed: its speed-weighted
+    time is 1/16 of its restricted time; one that stops them takes all of it."""
+    slow = FixedRulePolicy(restrict_gust_mps=20.0, restrict_speed_mps=75 / 3.6, stop_gust_mps=1e3, name="slow")
+    stop = FixedRulePolicy(restrict_gust_mps=20.0, stop_gust_mps=20.5, name="stop")
+    sites, passages, restricted = replay(bag, {"slow": slow, "stop": stop})
+    res = score(passages, restricted, 0.9, sites)
+    # counted while DANGER approaches in the storm: from its report 90 s ahead to its passing 20 s after
+    assert restricted["slow"] == pytest.approx(110.0, abs=1.0) and restricted["stop"] == pytest.approx(110.0, abs=1.0)
+    assert res["slow"]["speed_taken_time_s"] == pytest.approx(restricted["slow"] * (1 - 75 / 80))
+    assert res["stop"]["speed_taken_time_s"] == pytest.approx(restricted["stop"])
+    assert "speed_taken_time_s" not in score(passages, restricted, 0.9)["slow"]  # needs the replay's site logs
+
+
+@pytest.mark.parametrize(("level", "limit_kmh", "own_kmh", "share"), [
+    (3, 0.0, 80.0, 1.0), (2, 20.0, 80.0, 0.75), (2, 90.0, 80.0, 0.0), (1, 20.0, 80.0, 0.0), (0, math.inf, 80.0, 0.0),
+    (2, 20.0, math.nan, 1.0), (2, 20.0, 0.0, 1.0), (2, -5.0, 80.0, 1.0),
+])
+def test_share_of_speed_taken(level: int, limit_kmh: float, own_kmh: float, share: float) -> None:
+    assert _speed_taken(level, limit_kmh / 3.6, own_kmh / 3.6) == pytest.approx(share)
 
 
 def test_cli_writes_the_passage_table_and_the_plot(

@@ -20,6 +20,11 @@ own speed exceeds the limit. Scores, per policy:
 
 ``restricted_time_s``
     bag time during which the policy restricted (RESTRICT or STOP) at least one approaching train;
+``speed_taken_time_s``
+    reported beside it, not a goal: the same time weighted by the share of speed the restriction
+    takes away, ``1 - limit / own speed`` of the approaching train that loses the largest share
+    (STOP: 1; a limit at or above the train's own speed: 0). A restriction from 92 to 90 km/h counts
+    2 % of its time, one to 25 km/h 73 %; restricted time counts both in full;
 ``trains_restricted``
     passages whose decision that counts (above) was RESTRICT below the train's speed, or STOP;
 ``missed_dangers``
@@ -142,6 +147,8 @@ class SiteLog:
     beta_w_rad: list[float] = field(default_factory=list)
     quality: list[int] = field(default_factory=list)
     restricted: dict[str, list[bool]] = field(default_factory=dict)  # policy -> restricting at each estimate
+    speed_taken: dict[str, list[float]] = field(default_factory=dict)  # policy -> largest share of speed taken
+    period_s: float = math.nan  # time between gust estimates (what each estimate's flags count for)
 
 
 def site_for(site_id: str, extra: list[str] | None = None) -> Site:
@@ -200,8 +207,10 @@ def replay(
                 if m.site_id not in state:
                     s = site_for(m.site_id, site_files)
                     fp = load_forecast_params(s) if forecast else None
-                    sites[m.site_id] = SiteLog(s, restricted={k: [] for k in policies})
-                    state[m.site_id] = _SiteState(s, SiteGustEstimator(s), site_wind_stats(s),
+                    est = SiteGustEstimator(s)
+                    sites[m.site_id] = SiteLog(s, restricted={k: [] for k in policies},
+                                               speed_taken={k: [] for k in policies}, period_s=est.period_s)
+                    state[m.site_id] = _SiteState(s, est, site_wind_stats(s),
                                                   # safe speeds only at or above the limit: the
                                                   # policies use no other (same decisions, faster)
                                                   Predictor(s, limit=limit, safe_speed_from=1.0), fp)
@@ -254,6 +263,7 @@ def _on_estimate(st: _SiteState, log: SiteLog, g: SiteGust, approaching: dict[tu
             st.recent.popleft()
         _, base, beta = max(st.recent, key=lambda e: e[1])
     any_restricted = dict.fromkeys(policies, False)
+    taken = dict.fromkeys(policies, 0.0)
     for key, p in list(approaching.items()):
         if key[0] != st.site.site_id:
             continue
@@ -275,10 +285,25 @@ def _on_estimate(st: _SiteState, log: SiteLog, g: SiteGust, approaching: dict[tu
                 p.gust_at_arrival_mps, p.wind_at_arrival_mps = g.gust_3s_mps, wind
             if d.level >= RESTRICT:
                 any_restricted[name] = True
+                taken[name] = max(taken[name], _speed_taken(d.level, d.recommended_speed_limit_mps, p.speed_mps))
     for name, flag in any_restricted.items():
         log.restricted[name].append(flag)
+        log.speed_taken[name].append(taken[name])
         if flag:
             restricted[name] += st.est.period_s
+
+
+def _speed_taken(level: int, limit_mps: float, own_mps: float) -> float:
+    """Share of its own speed a decision takes from a train: 1 for STOP, ``1 - limit / own`` for a
+    RESTRICT below its own speed, 0 otherwise (and for a train of unknown or zero speed: 1, since
+    nothing says the restriction costs less)."""
+    if level >= STOP:
+        return 1.0
+    if level < RESTRICT:
+        return 0.0
+    if not (math.isfinite(own_mps) and own_mps > 0):
+        return 1.0
+    return min(1.0, max(0.0, 1.0 - max(float(limit_mps), 0.0) / own_mps))
 
 
 def _exposure_s(site: Site, p: PassageLog, speed: float) -> float:
@@ -501,8 +526,10 @@ def _count_fp(summary: TruthSummary) -> None:
     summary.fp_events += 1
 
 
-def score(passages: list[PassageLog], restricted: dict[str, float], limit: float) -> dict[str, dict[str, float | int]]:
-    """The per-policy figures of the module docstring."""
+def score(passages: list[PassageLog], restricted: dict[str, float], limit: float,
+          sites: dict[str, SiteLog] | None = None) -> dict[str, dict[str, float | int]]:
+    """The per-policy figures of the module docstring (``speed_taken_time_s`` only with the
+    ``sites`` of the replay)."""
     out: dict[str, dict[str, float | int]] = {}
     for name, rt in restricted.items():
         restricted_n = missed = unjudged = 0
@@ -519,6 +546,10 @@ def score(passages: list[PassageLog], restricted: dict[str, float], limit: float
             "missed_dangers": missed,
             "unjudged": unjudged,
         }
+        if sites is not None:
+            out[name]["speed_taken_time_s"] = sum(
+                float(sum(log.speed_taken.get(name, []))) * log.period_s for log in sites.values()
+            )
     return out
 
 

@@ -69,7 +69,7 @@ def run(*, quick: bool = False) -> dict:
     truth = true_ratios(sites, passages, danger="mbs", limit=0.9, policies=list(policies))
     t_truth = time.perf_counter() - t0
     cpu = time.process_time() - c0
-    res = score(passages, restricted, 0.9)
+    res = score(passages, restricted, 0.9, sites)
 
     # baseline: integrate a slice of the screened-out pairs too (what the unscreened truth would do)
     import numpy as np
@@ -112,6 +112,10 @@ def run(*, quick: bool = False) -> dict:
         "railwind_missed": ours["missed_dangers"],
         "railwind_restriction_cut": 1 - ours["restricted_time_s"] / fixed["restricted_time_s"]
         if fixed["restricted_time_s"]
+        else math.nan,
+        # reported beside the cut, not a goal: restricted time weighted by the share of speed taken
+        "railwind_speed_taken_cut": 1 - ours["speed_taken_time_s"] / fixed["speed_taken_time_s"]
+        if fixed["speed_taken_time_s"]
         else math.nan,
         **_calibration(),
         **(

@@ -70,7 +70,7 @@ def _run(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     t_truth = time.perf_counter() - t0 - t_replay
-    res = score(passages, restricted, limit)
+    res = score(passages, restricted, limit, sites)
     fixed, ours = res["fixed_rule"], res["railwind"]
     cut = 1 - ours["restricted_time_s"] / fixed["restricted_time_s"] if fixed["restricted_time_s"] > 0 else math.nan
     summary = {
@@ -101,9 +101,13 @@ def _run(args: argparse.Namespace) -> int:
           + (f"; {truth.integrated} multibody runs, {truth.screened} screened and {truth.wheel_lift} wheel-lift "
              "passages quasi-static" if args.danger == "mbs" else "")
           + ")\n")
-    print("\n".join(table([(name, f"{res[name]['restricted_time_s'] / 60:.1f} min", res[name]["trains_restricted"],
+    print("\n".join(table([(name, f"{res[name]['restricted_time_s'] / 60:.1f} min",
+                             f"{res[name]['speed_taken_time_s'] / 60:.1f} min", res[name]["trains_restricted"],
                              res[name]["missed_dangers"]) for name in POLICIES],
-                           head=("policy", "restricted time", "trains restricted", "missed dangers"))))
+                           head=("policy", "restricted time", "speed-weighted", "trains restricted",
+                                 "missed dangers"))))
+    print("(speed-weighted: restricted time times the share of speed taken away, STOP all of it; reported, "
+          "the aim is on restricted time)")
     if truth.integrated:
         print(f"\nmultibody / quasi-static ratio of the integrated passages: at most {truth.max_mbs_over_qsa:.3f}"
               + (f"; {truth.diverged} runs diverged (counted as dangers)" if truth.diverged else ""))
