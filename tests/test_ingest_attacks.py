@@ -229,3 +229,35 @@ def test_ingest_stamps_readings_past_2038_correctly(tmp_path: Path) -> None:
     stamps = [stamp_to_s(m.header.stamp) for m in out]
     assert stamps == pytest.approx([t_2040 / 1e9 + 0.25 * (k + 1) for k in range(5)])  # 2040-12-25, not 1904
     assert out[0].header.stamp.sec < 0  # the int32 field holds the bits; read unsigned (railwind_ros.monitoring.stamps)
+
+
+def test_ingest_logs_each_udp_sensor_it_listens_to_at_start_up(tmp_path: Path) -> None:
+    """The start-up line deploying.md promises (`<site>/<sensor>: NMEA MWV on udp://host:port, only
+    from ...`), once per sensor, as soon as its port is bound: the first bind is made at start-up."""
+    import rclpy
+
+    from railwind_ros.nodes.ingest import IngestNode
+
+    ports = _free_ports(3)
+    path = _site(tmp_path, "logged", ports, [_udp() for _ in range(3)], pin_port=False)
+    lines: list[str] = []
+
+    class _Log:
+        def __getattr__(self, level: str) -> object:
+            return lambda msg, *a, **k: lines.append(f"{level}: {msg}")
+
+    class _Captured(IngestNode):
+        def get_logger(self) -> object:  # type: ignore[override]
+            return _Log()
+
+    rclpy.init(args=["test", "--ros-args", "-p", f"site_files:=[{path}]"])
+    try:
+        node = _Captured()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    listening = [ln for ln in lines if "NMEA MWV on udp://" in ln]
+    assert len(listening) == 3, lines
+    for sensor, port in zip(("a1", "a2", "a3"), ports, strict=True):
+        assert any(ln.startswith(f"info: logged/{sensor}: NMEA MWV on udp://127.0.0.1:{port}, only from 127.0.0.1")
+                   for ln in listening), listening

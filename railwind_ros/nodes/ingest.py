@@ -134,13 +134,21 @@ class IngestNode(Node):
                 except BindError as exc:
                     if exc.errno != errno.EADDRINUSE:  # a port held by another process is retried (_udp_loop)
                         raise RailwindError(f"parameter 'udp_host' {host!r}: {exc.strerror}") from None
+                else:
+                    self._log_listening(sock, site, a)
                 self._udp[(site.site_id, a.sensor_id)] = sock
                 threading.Thread(target=self._udp_loop, args=(sock, site, a), daemon=True,
                                  name=f"udp-{site.site_id}-{a.sensor_id}").start()
 
+    def _log_listening(self, sock: SensorSocket, site: Site, anemometer: Anemometer) -> None:
+        """The start-up line of one UDP sensor, once its port is bound (at start-up, or when a port
+        held by another process is free at last)."""
+        src = f"{anemometer.source_host}:{anemometer.source_port or '*'}"
+        self.get_logger().info(f"{site.site_id}/{anemometer.sensor_id}: NMEA MWV on "
+                               f"udp://{sock.host}:{sock.port}, only from {src}")
+
     def _udp_loop(self, sock: SensorSocket, site: Site, anemometer: Anemometer) -> None:
         key = (site.site_id, anemometer.sensor_id)
-        src = f"{anemometer.source_host}:{anemometer.source_port or '*'}"
         while not self._closing:
             if not sock.bound:
                 try:
@@ -153,8 +161,7 @@ class IngestNode(Node):
                     self._stop.wait(BIND_RETRY_S)
                     continue
                 self._bind_errors.pop(key, None)
-                self.get_logger().info(f"{site.site_id}/{anemometer.sensor_id}: NMEA MWV on "
-                                       f"udp://{sock.host}:{sock.port}, only from {src}")
+                self._log_listening(sock, site, anemometer)
             try:
                 got = sock.receive()
             except OSError as exc:

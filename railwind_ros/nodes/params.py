@@ -247,7 +247,7 @@ NODE_PARAMS: dict[str, tuple[Param, ...]] = {
                   "E233's maximum service speed"),
         _CLEAR_MARGIN,
         Param("journal_path", "", "warning journal file (empty: $RAILWIND_STATE_DIR or build/state, "
-              "warning-journal.jsonl)", why="read-only: the journal is reloaded at start-up"),
+              "warnings.jsonl)", why="read-only: the journal is reloaded at start-up"),
         Param("journal_max_bytes", 8 << 20, "size at which the journal is rotated (two files are kept)", "bytes",
               low=1 << 16, high=1 << 30,
               why="at least 64 KiB so the warnings in force always fit; at most 1 GiB so a full disk cannot "
