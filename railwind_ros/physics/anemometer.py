@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 import numpy as np
 
@@ -199,9 +199,9 @@ def _check_window(window_s: float) -> None:
 # --------------------------------------------------------------------------------------------
 # Eq. (B2), streaming
 # --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class GustWindow:
-    """What :class:`StreamingGust3s` reports for the current window.
+class GustWindow(NamedTuple):
+    """What :class:`StreamingGust3s` reports for the current window (immutable; a named tuple, not
+    a frozen dataclass, because one is built per sample: 0.6 against 1.7 us a call).
 
     Attributes:
         gust_mps: mean of the valid samples in the window [m/s] (NaN if there are none; then
