@@ -207,3 +207,54 @@ def test_the_wait_of_each_verified_message_is_kept_for_the_diagnostics() -> None
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
+
+
+def test_messages_published_from_many_threads_reach_dds_in_sequence_order() -> None:
+    """Ingest publishes from one thread per UDP sensor. Signing and writing are one step, so the
+    writes come in sequence order and no receiver refuses a genuine reading as ``replayed``: with a
+    thread switch between the two (forced here by a sleep after signing), an unlocked publisher
+    wrote them out of order (CI, 2026-12-22: 180 readings refused by the gust node in 25 s)."""
+    import random
+    import threading
+    import time
+
+    import rclpy
+    from railwind_msgs.msg import AnemometerReading
+
+    from railwind_ros.monitoring.security import Verifier
+    from railwind_ros.nodes.common import READINGS_QOS
+    from railwind_ros.nodes.secure import key_ring, secure_publisher
+
+    topic = "/railwind/wind/readings"
+    rclpy.init()
+    try:
+        node = rclpy.create_node("test_auth_threads")
+        pub = secure_publisher(node, AnemometerReading, topic, READINGS_QOS)
+        written: list[int] = []
+        sign = pub._sign
+
+        def slow_sign(*args: typing.Any) -> typing.Any:
+            out = sign(*args)
+            time.sleep(random.uniform(0.0, 0.002))  # the GIL may switch threads right here
+            return out
+
+        pub._sign = slow_sign
+        pub._pub = type("Writer", (), {"publish": staticmethod(lambda m: written.append(m))})()
+
+        def sensor(k: int) -> None:
+            for j in range(40):
+                pub.publish(AnemometerReading(sensor_id=f"a{k}", speed_mps=float(j)))
+
+        threads = [threading.Thread(target=sensor, args=(k,)) for k in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    sequences = [m.auth.sequence for m in written]
+    assert len(sequences) == 160 and sequences == sorted(sequences) and len(set(sequences)) == 160
+    receiver = Verifier(key_ring())
+    refused = [r for m in written if (r := receiver.check(m, topic, time.time_ns())) is not None]
+    assert refused == []

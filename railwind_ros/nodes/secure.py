@@ -70,6 +70,18 @@ class NodeSecurity:
         #: write to its handling [s] (writer's wall clock against this host's: one clock on one host;
         #: transient-local history counts its age), since :meth:`take_input_delay_s`
         self.input_delay_max_s = 0.0
+        self._publish_locks: dict[str, threading.Lock] = {}
+
+    def publish_lock(self, topic: str) -> threading.Lock:
+        """The lock every :class:`SecurePublisher` of this node on ``topic`` holds from signing to
+        writing, so that the sequences reach DDS in the order they were given (ingest publishes
+        from one thread per UDP sensor; without it a receiver saw later-signed readings first and
+        refused the earlier ones as ``replayed``: readings lost)."""
+        with self._lock:
+            lock = self._publish_locks.get(topic)
+            if lock is None:
+                lock = self._publish_locks[topic] = threading.Lock()
+            return lock
 
     def take_input_delay_s(self) -> float:
         """:attr:`input_delay_max_s`, then reset it (once per diagnostics report)."""
@@ -153,10 +165,13 @@ class SecurePublisher:
         self._typename = security.typename_of(msg_type())
         self._sign = self._sec.signer.sign
         self._now = self._sec.now_ns
+        self._order = self._sec.publish_lock(self.topic)
 
     def publish(self, msg: Any) -> None:
-        self._sign(msg, self.topic, self._now(), self._typename)
-        self._pub.publish(msg)
+        """Sign and write ``msg`` as one step (:meth:`NodeSecurity.publish_lock`): safe from any thread."""
+        with self._order:
+            self._sign(msg, self.topic, self._now(), self._typename)
+            self._pub.publish(msg)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._pub, name)
