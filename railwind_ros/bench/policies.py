@@ -21,6 +21,10 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from railwind_ros.analysis.forecast_calibration import CalibrationRow
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -150,12 +154,10 @@ def rows(size: str = "quick") -> list[dict]:
     }]
     if REALDATA.is_dir() and size != "smoke":
         for r in calibrate(load_iowa(), horizon=40.0):
-            out.append({
-                "name": f"forecast_exceedance_p{r.p:g}", "ours": r.fraction, "baseline": r.p, "unit": "1",
-                "goal": f"inside the 99 % interval [{r.ci_low:.3f}, {r.ci_high:.3f}] of {r.n} horizons",
-                "met": bool(r.ok), "what": "fraction of 40-s horizons (Iowa records) above the forecast",
-                "baseline_what": "nominal exceedance probability", "repeats": r.n,
-            })
+            out.append(_exceedance_row(
+                r, f"forecast_exceedance_p{r.p:g}", bool(r.ok),
+                f"inside the 99 % interval [{r.ci_low:.3f}, {r.ci_high:.3f}] of {r.n} horizons",
+                "fraction of 40-s horizons (Iowa records) above the forecast"))
         out += _every_record_rows()
     return out
 
@@ -176,12 +178,16 @@ def _every_record_rows() -> list[dict]:
     channels = load_iowa(every_cup=True)
     for horizon in EVERY_RECORD_HORIZONS_S:
         for r in calibrate(channels, horizon=horizon, probabilities=(0.1, 0.05, 0.01)):
-            out.append({
-                "name": f"forecast_exceedance_every_record_{horizon:g}s_p{r.p:g}", "ours": r.fraction,
-                "baseline": r.p, "unit": "1", "met": None, "inside_interval": bool(r.ok),
-                "goal": (f"reported, not a goal: 99 % interval [{r.ci_low:.3f}, {r.ci_high:.3f}] of {r.n} horizons "
-                         "if they were independent (they are not: several instruments a height)"),
-                "what": f"fraction of {horizon:g}-s horizons above the forecast, {len(channels)} record channels",
-                "baseline_what": "nominal exceedance probability", "repeats": r.n,
-            })
+            out.append(_exceedance_row(
+                r, f"forecast_exceedance_every_record_{horizon:g}s_p{r.p:g}", None,
+                f"reported, not a goal: 99 % interval [{r.ci_low:.3f}, {r.ci_high:.3f}] of {r.n} horizons "
+                "if they were independent (they are not: several instruments a height)",
+                f"fraction of {horizon:g}-s horizons above the forecast, {len(channels)} record channels",
+                inside_interval=bool(r.ok)))
     return out
+
+
+def _exceedance_row(r: CalibrationRow, name: str, met: bool | None, goal: str, what: str, **extra: object) -> dict:
+    """A calibration row: the observed exceedance fraction beside the nominal probability."""
+    return {"name": name, "ours": r.fraction, "baseline": r.p, "unit": "1", "goal": goal, "met": met, "what": what,
+            "baseline_what": "nominal exceedance probability", "repeats": r.n, **extra}
