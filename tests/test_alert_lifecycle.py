@@ -27,6 +27,11 @@ COMMUTER = ROOT / "bags" / "commuter-field-test"
 START_S = 1_768_467_600.0  # bag start (railwind_ros/bag/generate.py: START_NS)
 PY = sys.executable
 TIMEOUT_S = 3.0  # the warning node's prediction_timeout_s (default)
+# What a fail-safe may take beyond the timeout as seen from this test: the watchdog's 0.25-s tick and
+# two DDS hops (signalling -> trains -> warning, warning -> here); about 0.1 s measured. It once took
+# 4.09 s in CI: the first signed message of each type built the rosbags typestore on its way (0.66 s in
+# the trains node alone), now done at start-up (security.prepare).
+TRANSPORT_MARGIN_S = 1.0
 
 
 class Graph:
@@ -256,7 +261,7 @@ def test_under_sim_time_a_bag_that_stops_makes_every_active_train_fail_safe_in_t
         assert fs, f"{tid} did not go fail-safe after the bag stopped"
         delay = fs[0] - last_gust
         print(f"\n{tid}: fail-safe {delay:.2f} s after the last estimate of the bag")
-        assert delay <= TIMEOUT_S + 1.0
+        assert delay <= TIMEOUT_S + TRANSPORT_MARGIN_S, delay
         # stamped in data time: inside the bag, not the wall clock
         first = next(a for t, a in ls.alerts if a.train_id == tid and t > last_gust and a.fail_safe)
         assert START_S + 6300 <= first.header.stamp.sec + first.header.stamp.nanosec * 1e-9 <= START_S + 6500
@@ -383,9 +388,11 @@ def test_a_report_stamped_far_from_the_wind_clock_before_any_estimate_gets_a_fai
         t_report = time.monotonic()
         trains.publish(m)
         mine = lambda: [(t, a) for t, a in ls.alerts if a.train_id == "SKEW1"]  # noqa: E731
-        assert ls.spin(TIMEOUT_S + 2.0, lambda: bool(mine())), "no alert for the skewed train"
+        assert ls.spin(TIMEOUT_S + TRANSPORT_MARGIN_S + 2.0, lambda: bool(mine())), "no alert for the skewed train"
         t_first, first = mine()[0]
-        assert first.fail_safe and first.level >= 2 and t_first - t_report <= TIMEOUT_S + 1.0
+        print(f"\nfail-safe {t_first - t_report:.2f} s after the report")
+        assert first.fail_safe and first.level >= 2, first
+        assert t_first - t_report <= TIMEOUT_S + TRANSPORT_MARGIN_S, t_first - t_report
         # now the wind starts (2 Hz, three sensors, a moderate wind, 10x real time): the train gets real predictions
         k = 0
         t_feed = time.monotonic()

@@ -244,11 +244,22 @@ def canonical(msg: Any, topic: str, typename: str | None = None) -> bytes:
     """The bytes the MAC is computed over: domain tag, type name, topic, and every field value of
     ``msg`` (rclpy or rosbags object) except ``auth.mac``, NaN canonicalised."""
     typename = typename or typename_of(msg)
+    got = _prefixes.get((typename, topic)) or prepare(typename, topic)
+    return got[0] + cast("bytes", got[1](msg))
+
+
+def prepare(typename: str, topic: str) -> tuple[bytes, Any]:
+    """Build (once) what :func:`canonical` needs for ``typename`` on ``topic``.
+
+    The first build loads the rosbags typestore and compiles the type's encoder: 0.4-0.7 s,
+    measured. A node calls this when it creates a signed publisher or subscription, so that cost is
+    paid at start-up, not by the first train report (which waited 0.66 s in the trains node).
+    """
     got = _prefixes.get((typename, topic))
     if got is None:
         got = _prefixes[(typename, topic)] = (_DOMAIN + _s(typename) + _s(topic),
                                               _get_compiler().encoder(typename, ("auth.mac",)))
-    return got[0] + cast("bytes", got[1](msg))
+    return got
 
 
 _prefixes: dict[tuple[str, str], tuple[bytes, Any]] = {}

@@ -163,6 +163,7 @@ class SecurePublisher:
         self._pub = node.create_publisher(msg_type, topic, qos, **kw)
         self.topic = self._pub.topic_name
         self._typename = security.typename_of(msg_type())
+        security.prepare(self._typename, self.topic)  # at start-up, not on the first message
         self._sign = self._sec.signer.sign
         self._now = self._sec.now_ns
         self._order = self._sec.publish_lock(self.topic)
@@ -201,6 +202,7 @@ def secure_subscription(node: Node, msg_type: Any, topic: str, callback: Callabl
     if verifier is None:
         verifier = sec.verifiers[resolved] = security.Verifier(key_ring(), max_age_s=age)
     typename = security.typename_of(msg_type())
+    security.prepare(typename, resolved)  # at start-up, not on the first message
     log = node.get_logger()
     check, receiver_time = verifier.check, sec.receiver_time
     next_log = [0.0]  # throttled here: rclpy's own throttling inspects the caller's frame on every call
