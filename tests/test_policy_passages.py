@@ -28,12 +28,12 @@ SPEED = 80.0 / 3.6
 
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Field-test site: a 50 m/s northerly (40 m/s at the vehicle, D about 1.3 at 80 km/h) for 500 s,
+    """Field-test site: a 48 m/s northerly (38 m/s at the vehicle, D about 1.2 at 80 km/h) for 500 s,
     then 5 m/s (D about 0.2); train DANGER arrives at 300 s in the storm, SAFE at 2500 s in the calm
     (after the fixed rule's 30-min hold)."""
     site = load_site("field-test")
     t = np.arange(1, 5201) * 0.5
-    u = np.where(t < 500, 50.0 + np.sin(2 * np.pi * t / 37.0), 5.0 + 0.2 * np.sin(2 * np.pi * t / 23.0))
+    u = np.where(t < 500, 48.0 + np.sin(2 * np.pi * t / 37.0), 5.0 + 0.2 * np.sin(2 * np.pi * t / 23.0))
     speed = np.round(np.repeat(u[None, :], 3, axis=0), 3)
     direction = np.zeros_like(speed)  # from the north: normal to the eastbound track
     out = tmp_path_factory.mktemp("handmade") / "one-danger-one-safe"
@@ -57,17 +57,12 @@ def test_passage_table_of_one_danger_and_one_safe_passage(bag: Path, danger: str
     assert d["danger"] and d["d_true_own_speed"] > 1.0
     assert not s["danger"] and s["d_true_own_speed"] < 0.5
     assert danger_count(passages, 0.9) == 1
-    # the fixed rule stops the train at a 40 m/s gust: it does not enter
+    # the fixed rule stops the train at a 38 m/s gust: it does not enter
     assert (d["fixed_rule_level"], d["fixed_rule_run_speed_mps"], d["fixed_rule_outcome"]) == ("STOP", 0.0, "safe")
     # railwind restricts it to a speed whose true ratio, over the slower (longer) exposure, is within the limit
+    print(f"\nrailwind: {d['railwind_run_speed_mps'] * 3.6:.1f} km/h, true D {d['railwind_d_true']:.4f} ({danger})")
     assert d["railwind_level"] == "RESTRICT" and 15 / 3.6 <= d["railwind_run_speed_mps"] < SPEED
-    if danger == "qsa":
-        assert d["railwind_d_true"] <= 0.9 and d["railwind_outcome"] == "safe"
-    else:
-        # the recommended speed is computed quasi-statically right up to the limit: the multibody
-        # truth of that speed lands within a few per cent of it, on either side (here just above)
-        assert d["railwind_truth"] == "mbs" and 0.85 < d["railwind_d_true"] < 0.95
-        assert d["railwind_outcome"] == ("missed" if d["railwind_d_true"] > 0.9 else "safe")
+    assert d["railwind_d_true"] <= 0.9 and d["railwind_outcome"] == "safe" and d["railwind_truth"] == danger
     # a rule that never acts lets it run at its own speed: missed, at the own-speed ratio
     assert d["never_level"] == "NORMAL" and d["never_outcome"] == "missed"
     assert d["never_d_true"] == pytest.approx(d["d_true_own_speed"])
@@ -75,11 +70,47 @@ def test_passage_table_of_one_danger_and_one_safe_passage(bag: Path, danger: str
         assert s[f"{name}_level"] == "NORMAL" and s[f"{name}_outcome"] == "safe"
         assert s[f"{name}_run_speed_mps"] == pytest.approx(SPEED)
     res = score(passages, restricted, 0.9)
-    assert [res[n]["missed_dangers"] for n in pols] == [0, int(d["railwind_outcome"] == "missed"), 1]
+    assert [res[n]["missed_dangers"] for n in pols] == [0, 0, 1]
     assert [res[n]["trains_restricted"] for n in pols] == [1, 1, 0]
     if danger == "mbs":  # the storm passage is integrated, the calm one screened (its doubled-pressure bound is low)
         assert truth.integrated >= 1 and truth.screened >= 1 and s["railwind_truth"] == "qsa (screened)"
-        assert truth.wheel_lift >= 1 and d["never_truth"] == "qsa (wheel lift)"  # D = 1.3 at its own speed
+        assert truth.wheel_lift >= 1 and d["never_truth"] == "qsa (wheel lift)"  # D = 1.2 at its own speed
+
+
+def test_in_a_steady_storm_the_recommended_speed_is_safe_under_the_multibody_truth_too(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A 50 m/s storm that hardly varies (+-0.05 m/s): the forecast adds almost nothing, so the
+    recommended speed sits right at the limit of the model it was computed with. With the
+    quasi-static analysis alone that speed's multibody truth was over the limit (0.908 at 34.6 km/h,
+    a miss); with the multibody's steady factor in the predictor (physics/mbs/steady.py) it is
+    within it under both truths."""
+    import railwind_ros.monitoring.prediction as prediction
+
+    site = load_site("field-test")
+    t = np.arange(1, 5201) * 0.5
+    u = np.where(t < 500, 50.0 + 0.05 * np.sin(2 * np.pi * t / 7.0), 5.0 + 0.2 * np.sin(2 * np.pi * t / 23.0))
+    speed = np.round(np.repeat(u[None, :], 3, axis=0), 3)
+    storm = tmp_path / "steady-storm"
+    write_scenario(storm, site, t, speed, np.zeros_like(speed), [Passage("DANGER", "e233", 300.0, SPEED, 1),
+                                                                 Passage("SAFE", "e233", 2500.0, SPEED, -1)])
+
+    def danger_row(truth: str) -> dict[str, object]:
+        sites, passages, _ = replay(storm, {"railwind": PhysicsPolicy()})
+        true_ratios(sites, passages, danger=truth, limit=0.9, policies=["railwind"])
+        row = {r["train"]: r for r in passage_rows(passages, ["railwind"], 0.9)}["DANGER"]
+        print(f"\n{truth}: railwind {row['railwind_level']} {row['railwind_run_speed_mps'] * 3.6:.1f} km/h, "
+              f"true D {row['railwind_d_true']:.4f}, {row['railwind_outcome']}")
+        return row
+
+    for truth in ("mbs", "qsa"):
+        d = danger_row(truth)
+        assert d["danger"] and d["railwind_level"] == "RESTRICT" and d["railwind_truth"] == truth
+        assert 15 / 3.6 <= d["railwind_run_speed_mps"] < SPEED
+        assert d["railwind_d_true"] <= 0.9 and d["railwind_outcome"] == "safe"
+    # the same storm without the factor: the test can fail
+    monkeypatch.setattr(prediction, "steady_factor", lambda name: None)
+    d = danger_row("mbs")
+    assert d["railwind_level"] == "RESTRICT" and d["railwind_d_true"] > 0.9 and d["railwind_outcome"] == "missed"
 
 
 def test_a_slowed_train_whose_ratio_is_still_over_the_limit_is_a_miss(bag: Path) -> None:

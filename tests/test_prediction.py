@@ -128,3 +128,39 @@ def test_a_train_faster_than_its_vehicle_or_a_wind_beyond_the_table_is_searched_
         fast = Predictor(site, safe_speed_from=0.0).predict("e233", speed, +1, wind, math.pi / 2)
         exact = Predictor(site, tables=False, safe_speed_from=0.0).predict("e233", speed, +1, wind, math.pi / 2)
         assert fast.safe_speed_mps == exact.safe_speed_mps
+
+
+def test_at_low_speed_the_ratio_carries_the_multibody_steady_factor_and_its_safe_speed_holds_under_both_models(
+        site, monkeypatch) -> None:
+    """A storm the field-test site's trains must crawl through: the recommended speed keeps the
+    multibody's steady ratio within the limit too, where the quasi-static analysis alone did not
+    (its multibody ratio was above the limit: the knife edge of the hand-made storm bag)."""
+    import railwind_ros.monitoring.prediction as prediction
+    from railwind_ros.physics.mbs import steady
+
+    table = steady.load_steady_factor("e233")
+    beta_w = -math.pi / 2  # northerly: the site's 0.7 coefficient side, a crosswind
+    pred = Predictor(site, limit=0.9)
+    p = pred.predict("e233", 80 / 3.6, +1, 40.0, beta_w)
+    assert 0 < p.safe_speed_mps < 45 / 3.6, p.safe_speed_mps * 3.6
+    at = pred.predict("e233", p.safe_speed_mps, +1, 40.0, beta_w)
+    assert at.steady_factor == pytest.approx(float(table.at(p.safe_speed_mps))) and at.steady_factor > 1.01
+    assert at.d_dynamic == pytest.approx(at.d_static * at.steady_factor, rel=1e-12)
+    assert at.d_dynamic == pytest.approx(0.9, abs=2e-3)
+    track = steady.Condition(site.ground, site.curve_radius_m, site.cant_m)
+    factor = float(site.correction.coefficient_factor(beta_w))
+    d_mbs = steady.multibody_steady_ratio("e233", 40.0, p.safe_speed_mps, math.pi / 2, track, factor)
+    # without the factor (the quasi-static analysis alone) the recommendation is faster, and the
+    # multibody puts it over the limit
+    monkeypatch.setattr(prediction, "steady_factor", lambda name: None)
+    qsa_only = Predictor(site, limit=0.9).predict("e233", 80 / 3.6, +1, 40.0, beta_w)
+    d_mbs_qsa_only = steady.multibody_steady_ratio("e233", 40.0, qsa_only.safe_speed_mps, math.pi / 2, track, factor)
+    print(f"safe speed {p.safe_speed_mps * 3.6:.1f} km/h (multibody D {d_mbs:.4f}); quasi-static alone "
+          f"{qsa_only.safe_speed_mps * 3.6:.1f} km/h (multibody D {d_mbs_qsa_only:.4f})")
+    assert d_mbs <= 0.9 + 1e-3
+    assert qsa_only.safe_speed_mps > p.safe_speed_mps and d_mbs_qsa_only > 0.9
+
+
+def test_at_line_speed_the_steady_factor_is_one(site) -> None:
+    p = Predictor(site).predict("e233", 100 / 3.6, +1, 20.0, -math.pi / 2)
+    assert p.steady_factor == 1.0 and p.d_dynamic == p.d_static

@@ -433,7 +433,7 @@ def _mbs_batch(vtype: str, sites: dict[str, SiteLog], chunk: list[Any], summary:
     from railwind_ros.physics.mbs.integrate import LoadSeries, simulate
     from railwind_ros.physics.mbs.model import VehicleModel
     from railwind_ros.physics.mbs.params import MbsError, load_mbs_params
-    from railwind_ros.physics.qsa import aerodynamic_forces
+    from railwind_ros.physics.qsa import aerodynamic_forces, excess_centrifugal_acceleration_mps2
     from railwind_ros.physics.vehicle import load_vehicle
 
     vehicle = load_vehicle(vtype)
@@ -455,8 +455,8 @@ def _mbs_batch(vtype: str, sites: dict[str, SiteLog], chunk: list[Any], summary:
                                         ground=site.ground, coefficient_factor=site.correction.coefficient_factor(bi))
         values[k, :, 0], values[k, :, 1], values[k, :, 2] = fs, fl, mr
         speeds[k] = max(v, 0.1)
-        if math.isfinite(site.curve_radius_m):
-            accel[k] = v**2 / site.curve_radius_m - 9.80665 * site.cant_m / vehicle.contact_distance_m
+        if math.isfinite(site.curve_radius_m):  # the QSA's convention: R < 0 is wind towards the inside
+            accel[k] = float(excess_centrifugal_acceleration_mps2(vehicle, v, site.curve_radius_m, site.cant_m))
     model = VehicleModel(load_mbs_params(vtype))
     lo = MBS_LEAD_S
     hi = MBS_LEAD_S + np.asarray(ends)

@@ -53,6 +53,9 @@ COMMANDS: dict[str, Command] = {
     "safe-speed": Command(
         "cwc", "vehicle", "highest train speed keeping D <= D_lim at a given wind (the warning's advice)"
     ),
+    "steady-factor": Command(
+        "mbs", "vehicle", "steady multibody D over quasi-static D by train speed: the factor the predictor applies"
+    ),
     "bag": Command("bag", "bags", "make, replay, record, inspect and convert MCAP bags"),
     "bench": Command(
         "bench", "evaluate", "run the benchmarks (speed as ratios against a baseline measured in the same run)"

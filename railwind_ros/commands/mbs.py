@@ -1,9 +1,10 @@
-"""Multibody commands: `eigen`, `mbs`, `daf-study`, `identify`, `model-test`.
+"""Multibody commands: `eigen`, `mbs`, `daf-study`, `identify`, `model-test`, `steady-factor`.
 
 The reduced 31-DOF vehicle of :mod:`railwind_ros.physics.mbs` (the paper's SIMPACK model has 42 DOF
 and FASTSIM; ours linear Kalker creep with saturation): eigenvalues and equivalent damping
 (Eqs. 36-38), one tunnel-exit run with its DAF (Eq. 33), the DAF study of Section 3.3 (Eqs. 35,
-39, 40), the identifications (Table 8, Appendix A) and the running-vehicle test (Table 6, Fig. 12).
+39, 40), the identifications (Table 8, Appendix A), the running-vehicle test (Table 6, Fig. 12) and the
+steady multibody / quasi-static factor the predictor raises its ratio by (:mod:`railwind_ros.physics.mbs.steady`).
 """
 
 from __future__ import annotations
@@ -430,8 +431,104 @@ def _model_test(args: argparse.Namespace) -> int:
 _PLOT = "also write a figure (matplotlib, Agg)"
 
 
+# -------------------------------------------------------------------------------- steady-factor
+def _steady_factor(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from railwind_ros.commands._output import table
+    from railwind_ros.data import data_path
+    from railwind_ros.physics.mbs import steady
+
+    conditions = [c for c in steady.CONDITIONS if data_path("aero", f"{args.vehicle}-{c.ground}.yaml").is_file()]
+    if not conditions:
+        print(f"railwind steady-factor: {args.vehicle} has no aerodynamic table for any of the grounds "
+              f"{sorted({c.ground for c in steady.CONDITIONS})}", file=sys.stderr)
+        return 2
+    speeds = [v / 3.6 for v in steady.TABLE_SPEEDS_KMH]
+    bar = None
+    progress = None
+    if not args.no_progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=None, desc=f"{args.vehicle}: steady multibody vs quasi-static", unit="point",
+                   file=sys.stderr)
+
+        def progress(done: int, total: int) -> None:
+            assert bar is not None
+            bar.total = total
+            bar.update(done - bar.n)
+
+    try:
+        res = steady.steady_factor_table(args.vehicle, speeds, conditions=conditions, workers=args.workers,
+                                         progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    lo = np.nanmin(res.ratio.reshape(len(speeds), -1), axis=1)
+    out: dict[str, Any] = {
+        "vehicle": args.vehicle,
+        "train_speed_kmh": list(steady.TABLE_SPEEDS_KMH),
+        "factor": [round(float(f), 4) for f in res.factor],
+        "smallest_ratio": [float(x) for x in lo],
+        "conditions": [c._asdict() for c in conditions],
+        "levels": list(steady.LEVELS),
+        "yaws_deg": [math.degrees(y) for y in steady.YAWS_RAD],
+    }
+    rows = [(f"{v:.0f}", f"{f:.4f}", f"{x:.4f}", "raises D" if f > 1 else "-")
+            for v, f, x in zip(steady.TABLE_SPEEDS_KMH, res.factor, lo, strict=True)]
+    lines = [
+        f"{args.vehicle}: steady multibody D / quasi-static D where the quasi-static D is "
+        + " or ".join(f"{lv:g}" for lv in steady.LEVELS)
+        + f", over {len(conditions)} tracks and yaws " + ", ".join(f"{math.degrees(y):.0f}" for y in steady.YAWS_RAD)
+        + " deg",
+        *table(rows, head=("V [km/h]", "largest", "smallest", "predictor")),
+        "the predictor multiplies its ratio by the largest where it is above 1 (never lowering it)",
+    ]
+    if args.write:
+        path = _write_steady_section(args.vehicle, steady.TABLE_SPEEDS_KMH, res.factor, conditions)
+        lines.append(f"written to {path}")
+        out["written"] = str(path)
+    return emit(args, out, lines)
+
+
+_STEADY_MARK = "# --- multibody_steady: written by `railwind steady-factor --write`; do not edit by hand ---"
+
+
+def _write_steady_section(vehicle: str, speeds_kmh: tuple[float, ...], factor: Any, conditions: list[Any]) -> Any:
+    """Replace (or append) the vehicle file's ``multibody_steady:`` section, the file's last block."""
+    import datetime
+
+    from railwind_ros.data import data_path
+    from railwind_ros.errors import RailwindError
+    from railwind_ros.physics.mbs import steady
+
+    path = data_path("vehicles", f"{vehicle}.yaml")
+    text = path.read_text(encoding="utf-8")
+    if _STEADY_MARK in text:
+        text = text[: text.index(_STEADY_MARK)].rstrip("\n") + "\n"
+    elif f"\n{steady.SECTION}:" in text:
+        raise RailwindError(f"{path} has a {steady.SECTION}: section without the marker line; remove it by "
+                            "hand first")
+    tracks = "; ".join(f"{c.ground} R {c.curve_radius_m:g} m cant {1000 * c.cant_m:g} mm" for c in conditions)
+    source = (f"computed {datetime.date.today().isoformat()} by `railwind steady-factor --vehicle {vehicle} --write` "
+              f"(railwind_ros/physics/mbs/steady.py): at each speed the largest steady multibody D over the "
+              f"quasi-static D where the latter is {' or '.join(f'{lv:g}' for lv in steady.LEVELS)}, over yaws "
+              f"{', '.join(f'{math.degrees(y):.0f}' for y in steady.YAWS_RAD)} deg and tracks: {tracks}")
+    vals = ", ".join(f"{float(f):.4f}" for f in factor)
+    text += (f"\n{_STEADY_MARK}\n"
+             "# The predictor multiplies its ratio by this factor where it is above 1 (never lowering it):\n"
+             "# our multibody's steady state lies above the quasi-static D at low speed (bump stops, flange\n"
+             "# contact) and below it at high speed (the QSA's lateral vibration force F_V).\n"
+             f"{steady.SECTION}:\n"
+             f"  source: \"{source}\"\n"
+             f"  train_speed: {{unit: km/h, values: [{', '.join(f'{v:g}' for v in speeds_kmh)}]}}\n"
+             f"  factor: {{unit: \"1\", values: [{vals}]}}\n")
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add ``eigen``, ``mbs``, ``daf-study``, ``identify`` and ``model-test``."""
+    """Add ``eigen``, ``mbs``, ``daf-study``, ``identify``, ``steady-factor`` and ``model-test``."""
     p = command(
         sub, "eigen", _eigen,
         description="Linearise the reduced 31-DOF vehicle at its static equilibrium (creep forces at the "
@@ -502,6 +599,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_vehicle(p, bundled=True)
     p.add_argument("--target-hz", type=quantity(0.0, 100.0, "Hz", low_open=True), default=0.451,
                    help="f_n to identify for [Hz], (0, 100] (default 0.451)")
+    add_output_options(p)
+
+    p = command(
+        sub, "steady-factor", _steady_factor,
+        description="Compare the multibody model's steady state with the quasi-static analysis where the "
+        "latter is at the limit: at every 5 km/h up to 120 km/h, the largest steady multibody D over the "
+        "quasi-static D over winds from three yaws on a straight flat track and the field-test curve. The "
+        "predictor raises its ratio by this factor where it is above 1; --write stores it in the vehicle file.",
+    )
+    add_vehicle(p, default="e233", bundled=True)
+    p.add_argument("--write", action="store_true",
+                   help="store the table in the vehicle file (its multibody_steady: section)")
+    p.add_argument("--workers", type=integer(1, 256, "processes"), default=2, help="processes (default 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_output_options(p)
 
     p = command(

@@ -10,9 +10,14 @@ current 3-s gust is ``U`` from angle ``beta_w`` (relative to the track's UP dire
    site's curve radius, cant and ground type;
 3. at tunnel-exit sites, the DAF of Eq. (35) with Eqs. (39)-(40), passing time
    ``dt = (L + L0) / V`` from the site's gust duration L, and the vehicle's roll natural frequency
-   and equivalent damping ratio; ``d_dynamic = d_static * DAF`` (open line: DAF = 1);
-4. the recommended speed: the highest train speed at which ``d_dynamic`` (with the DAF for that
-   speed) stays below the limit, from one vectorised evaluation on a grid of speeds up to the
+   and equivalent damping ratio (open line: DAF = 1);
+4. the steady factor at the train's speed: the vehicle's steady multibody ratio over its
+   quasi-static one where that is above 1 (:mod:`railwind_ros.physics.mbs.steady`: about 1.05 at
+   walking pace, 1.02 at 30 km/h, 1 from about 45 km/h for the E233; 1 for a vehicle file without
+   the table), so that a decision is safe under either model;
+   ``d_dynamic = d_static * DAF * steady factor``;
+5. the recommended speed: the highest train speed at which ``d_dynamic`` (with the DAF and the
+   steady factor for that speed) stays below the limit, from one vectorised evaluation on a grid of speeds up to the
    vehicle's maximum, interpolated at the crossing. It is computed only when the train's own ratio
    is at least ``safe_speed_from`` (0.5) of the limit; below that it is NaN ("not needed": the
    train runs far inside the limit at its speed), which keeps the common calm case fast.
@@ -49,6 +54,7 @@ from railwind_ros.physics.anemometer import wrap_angle
 
 if TYPE_CHECKING:
     from railwind_ros.monitoring.site import Site
+    from railwind_ros.physics.mbs.steady import SteadyFactor
     from railwind_ros.physics.vehicle import Vehicle
 
 #: Grid of the per-train ratio tables: wind 0-60 m/s every 0.2 m/s, yaw 0-180 deg every 1.5 deg.
@@ -71,11 +77,23 @@ class Prediction:
 
     d_static: float
     daf: float
-    d_dynamic: float
+    d_dynamic: float  # d_static * daf * steady_factor
     method: int
     safe_speed_mps: float
     wind_speed_mps: float
     beta_rad: float  # wind angle relative to the train's direction of travel
+    steady_factor: float = 1.0  # the vehicle's steady multibody / quasi-static ratio at this speed, >= 1
+
+
+@cache
+def steady_factor(name: str) -> SteadyFactor | None:
+    """The vehicle file's steady multibody / quasi-static table (None: it has none; cached)."""
+    from railwind_ros.physics.mbs.steady import load_steady_factor
+
+    try:
+        return load_steady_factor(name)
+    except RailwindError as exc:
+        raise PredictionError(f"vehicle type {name!r}: {exc}") from None
 
 
 @cache
@@ -115,6 +133,7 @@ class Predictor:
         self.max_speed_rows = max_speed_rows
         self._speed_rows: OrderedDict[tuple[str, int, int], np.ndarray] = OrderedDict()
         self._grid_dafs: dict[str, np.ndarray] = {}
+        self._grid_steadies: dict[str, np.ndarray] = {}
 
     def _ratio(
         self, vehicle_type: str, wind_mps: float, beta_w_up_rad: float, direction: int, speeds_mps: np.ndarray
@@ -251,7 +270,9 @@ class Predictor:
             d_static, daf = np.array([tab[0]]), np.array([tab[1]])
         else:
             d_static, daf = self._ratio(vehicle_type, wind_mps, beta_w_up_rad, direction, np.array([train_speed_mps]))
-        d_dyn = d_static * daf
+        steady = steady_factor(vehicle_type)
+        kappa = float(steady.at(train_speed_mps)) if steady is not None else 1.0
+        d_dyn = d_static * daf * kappa
         safe = math.nan
         if d_dyn[0] >= self.safe_speed_from * self.limit:
             v_max = max(float(vehicle.max_speed_mps), train_speed_mps)
@@ -265,10 +286,19 @@ class Predictor:
                 ds, dafs = rows
             else:
                 ds, dafs = self._ratio(vehicle_type, wind_mps, beta_w_up_rad, direction, grid)
+            if steady is not None:  # the common grid (up to the vehicle's maximum) is kept per vehicle
+                dafs = dafs * (self._grid_steady(vehicle_type, grid, steady) if v_max == float(vehicle.max_speed_mps)
+                               else steady.at(grid))
             safe = self._safe_speed(grid, ds * dafs)
         beta = float(wrap_angle(beta_w_up_rad + (math.pi if direction < 0 else 0.0)))
         method = METHOD_QUASI_STATIC_DAF if self.site.kind == "tunnel_exit" else METHOD_QUASI_STATIC
-        return Prediction(float(d_static[0]), float(daf[0]), float(d_dyn[0]), method, safe, wind_mps, beta)
+        return Prediction(float(d_static[0]), float(daf[0]), float(d_dyn[0]), method, safe, wind_mps, beta, kappa)
+
+    def _grid_steady(self, vehicle_type: str, grid: np.ndarray, steady: SteadyFactor) -> np.ndarray:
+        got = self._grid_steadies.get(vehicle_type)
+        if got is None:
+            got = self._grid_steadies[vehicle_type] = np.asarray(steady.at(grid), dtype=float)
+        return got
 
     def _safe_speed(self, grid: np.ndarray, d: np.ndarray) -> float:
         """Highest grid speed with ``d <= limit`` below the first crossing, interpolated linearly

@@ -317,7 +317,7 @@ class PredictorNode(Node):
             m.exceedance_probability = fc.exceedance_probability if fc else nan
             if g.quality == GustEstimate.QUALITY_INVALID or not math.isfinite(wind):
                 m.wind_speed_mps, m.beta_w_rad = nan, nan
-                m.d_static = m.daf = m.d_dynamic = m.safe_speed_mps = nan
+                m.d_static = m.daf = m.steady_factor = m.d_dynamic = m.safe_speed_mps = nan
             else:
                 try:
                     p = pred.predict(t.vehicle_type, t.speed_mps, t.direction, wind, beta_w)
@@ -325,11 +325,11 @@ class PredictorNode(Node):
                     self.errors += 1
                     self.get_logger().error(f"{site_id}/{t.train_id}: {exc}")
                     m.wind_speed_mps, m.beta_w_rad = wind, beta_w
-                    m.d_static = m.daf = m.d_dynamic = m.safe_speed_mps = nan
+                    m.d_static = m.daf = m.steady_factor = m.d_dynamic = m.safe_speed_mps = nan
                     m.gust_quality = GustEstimate.QUALITY_INVALID  # no prediction: fail-safe downstream
                 else:
                     m.wind_speed_mps, m.beta_w_rad = wind, p.beta_rad
-                    m.d_static, m.daf, m.d_dynamic = p.d_static, p.daf, p.d_dynamic
+                    m.d_static, m.daf, m.steady_factor, m.d_dynamic = p.d_static, p.daf, p.steady_factor, p.d_dynamic
                     m.safe_speed_mps, m.method = p.safe_speed_mps, p.method
                     with self._mbs_lock:
                         run = self._mbs.get((site_id, t.train_id))

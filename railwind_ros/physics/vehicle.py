@@ -196,7 +196,12 @@ def available_vehicles() -> list[str]:
     return sorted(p.stem for p in folder.glob("*.yaml"))
 
 
-def _resolve(name_or_path: str | Path) -> Path:
+def vehicle_file(name_or_path: str | Path) -> Path:
+    """The file of a bundled vehicle (by name) or a vehicle file (by path).
+
+    Raises:
+        ParameterError: no such file or bundled vehicle.
+    """
     text = str(name_or_path)
     if text.endswith((".yaml", ".yml")) or "/" in text or "\\" in text:
         path = Path(text)
@@ -241,6 +246,6 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
         ParameterError: unknown vehicle (the message lists the known ones), unreadable file, or a
             missing / unsourced / wrong-unit field.
     """
-    path = _resolve(name_or_path)
+    path = vehicle_file(name_or_path)
     doc = load_yaml(path)
     return vehicle_from_mapping(doc, name=path.stem, where=str(path))

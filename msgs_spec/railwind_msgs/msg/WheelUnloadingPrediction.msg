@@ -12,14 +12,17 @@ float64 beta_w_rad                    # angle of attack of that wind relative to
 
 float64 d_static                      # quasi-static ratio, Eqs. (10)-(14)
 float64 daf                           # dynamic amplification factor, Eq. (35); 1.0 on open line
-float64 d_dynamic                     # d_static * daf: the ratio the warning is based on
+float64 steady_factor                 # the vehicle's steady multibody / quasi-static ratio at this speed where
+                                      # above 1, else 1 (railwind_ros/physics/mbs/steady.py)
+float64 d_dynamic                     # d_static * daf * steady_factor: the ratio the warning is based on
 float64 d_multibody                   # maximum ratio of a reduced multibody run; NaN when not run
 
 float64 limit_ratio                   # the ratio limit D_lim the safe speed is computed for
-float64 safe_speed_mps                # highest train speed keeping d_dynamic below limit_ratio [m/s]; 0: none;
+float64 safe_speed_mps                # highest train speed keeping d_dynamic (its daf and steady factor at
+                                      # that speed) below limit_ratio [m/s]; 0: none;
                                       # NaN: not computed (d_dynamic < half the limit at the train's speed)
 
-uint8 METHOD_QUASI_STATIC = 0         # open line: d_dynamic = d_static
+uint8 METHOD_QUASI_STATIC = 0         # open line: d_dynamic = d_static * steady_factor
 uint8 METHOD_QUASI_STATIC_DAF = 1     # tunnel exit: Eq. (35) applied
 uint8 METHOD_MULTIBODY = 2            # a multibody run supplied d_multibody
 uint8 method

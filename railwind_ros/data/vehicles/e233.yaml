@@ -118,3 +118,12 @@ multibody:
   flange_clearance: {value: 7.0, unit: mm, source: "estimate: free lateral play of a wheelset between the flanges on 1067 mm gauge, about 7 mm each way"}
   flange_stiffness: {value: 5.0e+7, unit: N/m, source: "estimate: lateral rail/flange contact stiffness, about 50 MN/m"}
   eigen_speed: {value: 60.0, unit: km/h, source: "estimate: mid-range speed of the DAF study (20-120 km/h, Table 7) at which the creep forces are linearised for the eigenvalue analysis"}
+
+# --- multibody_steady: written by `railwind steady-factor --write`; do not edit by hand ---
+# The predictor multiplies its ratio by this factor where it is above 1 (never lowering it):
+# our multibody's steady state lies above the quasi-static D at low speed (bump stops, flange
+# contact) and below it at high speed (the QSA's lateral vibration force F_V).
+multibody_steady:
+  source: "computed 2026-12-22 by `railwind steady-factor --vehicle e233 --write` (railwind_ros/physics/mbs/steady.py): at each speed the largest steady multibody D over the quasi-static D where the latter is 0.9 or 0.95, over yaws 60, 90, 120 deg and tracks: flat R inf m cant 0 mm; embankment R 600 m cant 85 mm; embankment R -600 m cant 85 mm"
+  train_speed: {unit: km/h, values: [0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75, 80, 85, 90, 95, 100, 105, 110, 115, 120]}
+  factor: {unit: "1", values: [1.0547, 1.0522, 1.0461, 1.0399, 1.0335, 1.0271, 1.0206, 1.0139, 1.0072, 1.0004, 0.9934, 0.9864, 0.9793, 0.9721, 0.9648, 0.9574, 0.9522, 0.9477, 0.9433, 0.9390, 0.9347, 0.9306, 0.9265, 0.9225, 0.9187]}
