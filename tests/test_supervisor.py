@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -122,8 +123,8 @@ def test_launch_wayside_carries_the_wind_from_udp_to_a_warning(tmp_path: Path, s
     try:
         assert spin_until(lambda: trains.get_subscription_count() >= 1
                           and node.count_publishers("/windy/wind/gust") >= 1, 60), Path(log.name).read_text()
-        assert len(_pids("railwind_ros.nodes.wayside")) == 1
-        assert not any(_pids(f"railwind_ros.nodes.{n}") for n in ("ingest", "gust", "predictor"))
+        assert len(_pids("railwind_ros.nodes.wayside", parent=launch.pid)) == 1
+        assert not any(_pids(f"railwind_ros.nodes.{n}", parent=launch.pid) for n in ("ingest", "gust", "predictor"))
         feed.start()
         m = TrainApproach(train_id="W1", vehicle_type="e233", site_id="windy", speed_mps=100 / 3.6, eta_s=120.0,
                           direction=TrainApproach.DIRECTION_UP)
@@ -185,14 +186,20 @@ class Feed(threading.Thread):
             time.sleep(max(0.0, t0 + 0.25 * i - time.monotonic()))
 
 
-def _pids(*needles: str) -> list[int]:
+def _pids(*needles: str, parent: int) -> list[int]:
+    """Processes started by ``parent`` (the launch supervisor under test; not another test's node
+    processes on the same machine) whose command line holds every needle."""
     out = []
     for d in Path("/proc").iterdir():
         if not d.name.isdigit():
             continue
         try:
             cmd = (d / "cmdline").read_bytes().split(b"\0")
+            status = (d / "status").read_text()
         except OSError:
+            continue
+        ppid = re.search(r"^PPid:\s*(\d+)", status, re.MULTILINE)
+        if ppid is None or int(ppid.group(1)) != parent:
             continue
         args = [c.decode(errors="replace") for c in cmd]
         if all(any(n in a for a in args) for n in needles):
@@ -267,7 +274,7 @@ def test_sixth_crash_leaves_other_site_running_and_affected_site_fail_safe(tmp_p
         assert spin_until(
             lambda: trains.get_subscription_count() >= 1
             and node.count_publishers("/railwind/alerts") >= 1
-            and len(_pids("railwind_ros.nodes.gust", "__ns:=/calm")) == 1,
+            and len(_pids("railwind_ros.nodes.gust", "__ns:=/calm", parent=launch.pid)) == 1,
             60,
         ), launch_log()
         for f in feeds:
@@ -285,19 +292,21 @@ def test_sixth_crash_leaves_other_site_running_and_affected_site_fail_safe(tmp_p
 
         # the calm site's gust node crashes 6 times in a row (SIGKILL); it is restarted 5 times, then given up
         t_first_crash = time.monotonic()
+        def calm_gust() -> list[int]:
+            return _pids("railwind_ros.nodes.gust", "__ns:=/calm", parent=launch.pid)
+
         for crash in range(6):
-            (pid,) = _pids("railwind_ros.nodes.gust", "__ns:=/calm")
+            (pid,) = calm_gust()
             os.kill(pid, signal.SIGKILL)
             if crash < 5:
-                assert spin_until(lambda p=pid: _pids("railwind_ros.nodes.gust", "__ns:=/calm") not in ([], [p]), 30), \
-                    launch_log()
+                assert spin_until(lambda p=pid: calm_gust() not in ([], [p]), 30), launch_log()
         t_given_up = time.monotonic()
         assert spin_until(
             lambda: "calm/gust exited with status -9: 6 exits within 60 s; given up" in launch_log(), 10
         ), launch_log()
         assert launch.poll() is None, "the supervisor stopped the graph"
-        assert _pids("railwind_ros.nodes.gust", "__ns:=/calm") == []
-        assert len(_pids("railwind_ros.nodes.gust", "__ns:=/windy")) == 1
+        assert _pids("railwind_ros.nodes.gust", "__ns:=/calm", parent=launch.pid) == []
+        assert len(_pids("railwind_ros.nodes.gust", "__ns:=/windy", parent=launch.pid)) == 1
 
         # the affected site goes fail-safe through the warning node's watchdog (timeout 3 s) ...
         assert spin_until(
