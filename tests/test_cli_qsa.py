@@ -127,6 +127,13 @@ def test_safe_speed_json_round_trips_cwc(capsys) -> None:
     assert s["d_static_at_safe_speed"] == pytest.approx(0.9, abs=1e-6)
 
 
+def test_safe_speed_is_the_warnings_advice_with_the_multibody_steady_factor_at_low_speed(capsys) -> None:
+    s = _json(capsys, ["safe-speed", "--vehicle", "e233", "--wind-speed-mps", "34", "--json"])
+    assert 0 < s["safe_speed_mps"] < s["safe_speed_quasi_static_mps"]  # about 37 vs 40 km/h
+    assert s["steady_factor_at_safe_speed"] > 1.0
+    assert s["d_static_at_safe_speed"] * s["steady_factor_at_safe_speed"] == pytest.approx(0.9, abs=2e-3)
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [

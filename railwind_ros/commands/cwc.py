@@ -102,11 +102,12 @@ def _run_safe(args: argparse.Namespace) -> int:
     vehicle = load_vehicle(args.vehicle)
     v_max = None if args.max_speed_kmh is None else args.max_speed_kmh / 3.6
     common = _common(args)
-    safe = float(
+    qsa_safe = float(
         safe_train_speed(
             vehicle, args.wind_speed_mps, limit=args.limit, max_speed_mps=v_max, **common
         )
     )
+    safe, kappa = _with_steady_factor(args, vehicle, qsa_safe, common)
     d_at = float(wheel_unloading_in_wind(vehicle, args.wind_speed_mps, safe, **common).d_static)
     out = {
         "vehicle": vehicle.name,
@@ -118,6 +119,8 @@ def _run_safe(args: argparse.Namespace) -> int:
         "safe_speed_kmh": safe * 3.6,
         "max_speed_kmh": (vehicle.max_speed_mps if v_max is None else v_max) * 3.6,
         "d_static_at_safe_speed": d_at,
+        "steady_factor_at_safe_speed": kappa,
+        "safe_speed_quasi_static_mps": qsa_safe,
     }
     status = EXIT_NO_SAFE_SPEED if safe <= 0.0 else 0
     out["safe_speed_found"] = status == 0
@@ -131,10 +134,38 @@ def _run_safe(args: argparse.Namespace) -> int:
     print(
         f"{vehicle.name}: wind {args.wind_speed_mps:g} m/s at {args.yaw_deg:g} deg, "
         f"{args.ground} ground, "
-        f"D_lim = {args.limit:g}: safe speed {safe * 3.6:.1f} km/h (D there = {d_at:.4f}; "
-        f"search up to {out['max_speed_kmh']:.1f} km/h)"
+        f"D_lim = {args.limit:g}: safe speed {safe * 3.6:.1f} km/h (D there = {d_at:.4f}"
+        + (f" x steady factor {kappa:.4f}; the quasi-static analysis alone: {qsa_safe * 3.6:.1f} km/h"
+           if kappa > 1.0 else "")
+        + f"; search up to {out['max_speed_kmh']:.1f} km/h)"
     )
     return 0
+
+
+def _with_steady_factor(args: argparse.Namespace, vehicle: Any, qsa_safe: float,
+                        common: dict[str, Any]) -> tuple[float, float]:
+    """The warning's advice: the highest speed up to the quasi-static one at which D times the
+    vehicle's steady multibody factor (railwind_ros/physics/mbs/steady.py) stays within the limit,
+    on a 0.05 km/h grid; and the factor there. The quasi-static speed where the factor is 1."""
+    from railwind_ros.physics.mbs.steady import load_steady_factor
+    from railwind_ros.physics.qsa import wheel_unloading_in_wind
+
+    table = load_steady_factor(args.vehicle)
+    if table is None:
+        return qsa_safe, 1.0
+    if qsa_safe <= 0.0:
+        return 0.0, float(table.at(0.0))
+    grid = np.linspace(0.0, qsa_safe, max(2, int(qsa_safe * 3.6 / 0.05) + 1))
+    d = np.asarray(wheel_unloading_in_wind(vehicle, np.full(grid.size, args.wind_speed_mps), grid,
+                                           **common).d_static) * table.at(grid)
+    over = np.flatnonzero(d > args.limit)
+    if over.size == 0:
+        return qsa_safe, float(table.at(qsa_safe))
+    i = int(over[0])
+    if i == 0:
+        return 0.0, float(table.at(0.0))
+    v = float(grid[i - 1] + (args.limit - d[i - 1]) * (grid[i] - grid[i - 1]) / (d[i] - d[i - 1]))
+    return v, float(table.at(v))
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -10,6 +10,7 @@ steady multibody / quasi-static factor the predictor raises its ratio by (:mod:`
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from typing import TYPE_CHECKING, Any
@@ -31,6 +32,8 @@ from railwind_ros.commands._args import (
 from railwind_ros.commands._output import add_output_options, emit, pyplot, save_plot
 
 if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator
+
     from railwind_ros.physics.mbs.params import MbsParams
 
 
@@ -193,27 +196,38 @@ def _mbs(args: argparse.Namespace) -> int:
 
 
 # ------------------------------------------------------------------------------------ daf-study
+@contextlib.contextmanager
+def _progress_bar(args: argparse.Namespace, desc: str, unit: str) -> Iterator[Callable[[int, int], None] | None]:
+    """A ``progress(done, total)`` callback drawing a bar on stderr (None with ``--no-progress``)."""
+    if args.no_progress:
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=None, desc=desc, unit=unit, file=sys.stderr)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        bar.close()
+
+
+def _add_pool_options(p: argparse.ArgumentParser) -> None:
+    """``--workers`` and ``--no-progress`` of the commands that run many multibody cases."""
+    p.add_argument("--workers", type=integer(1, 256, "processes"), default=2, help="processes (default 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
 def _daf_study(args: argparse.Namespace) -> int:
     from railwind_ros.physics.mbs.study import daf_study
 
-    bar = None
-    progress = None
-    if not args.no_progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=None, desc="DAF study (parameter cases)", unit="case", file=sys.stderr)
-
-        def progress(done: int, total: int) -> None:
-            assert bar is not None
-            bar.total = total
-            bar.update(done - bar.n)
-
-    try:
+    with _progress_bar(args, "DAF study (parameter cases)", "case") as progress:
         out = daf_study(args.vehicle, ground=args.ground, quick=args.quick, workers=args.workers,
                         step_s=args.step_s, progress=progress)
-    finally:
-        if bar is not None:
-            bar.close()
     pa, pb = out["plane_a"], out["plane_b"]
     lines = [
         f"{out['vehicle']}: DAF study ({'quick' if out['quick'] else 'Tables 7 x 8 x 9'}), "
@@ -444,30 +458,18 @@ def _steady_factor(args: argparse.Namespace) -> int:
         print(f"railwind steady-factor: {args.vehicle} has no aerodynamic table for any of the grounds "
               f"{sorted({c.ground for c in steady.CONDITIONS})}", file=sys.stderr)
         return 2
-    speeds = [v / 3.6 for v in steady.TABLE_SPEEDS_KMH]
-    bar = None
-    progress = None
-    if not args.no_progress:
-        from tqdm import tqdm
+    from railwind_ros.physics.vehicle import load_vehicle
 
-        bar = tqdm(total=None, desc=f"{args.vehicle}: steady multibody vs quasi-static", unit="point",
-                   file=sys.stderr)
-
-        def progress(done: int, total: int) -> None:
-            assert bar is not None
-            bar.total = total
-            bar.update(done - bar.n)
-
-    try:
+    v_max_kmh = load_vehicle(args.vehicle).max_speed_mps * 3.6
+    speeds_kmh = tuple(v for v in steady.TABLE_SPEEDS_KMH if v <= v_max_kmh + 1e-6)
+    speeds = [v / 3.6 for v in speeds_kmh]
+    with _progress_bar(args, f"{args.vehicle}: steady multibody vs quasi-static", "point") as progress:
         res = steady.steady_factor_table(args.vehicle, speeds, conditions=conditions, workers=args.workers,
                                          progress=progress)
-    finally:
-        if bar is not None:
-            bar.close()
     lo = np.nanmin(res.ratio.reshape(len(speeds), -1), axis=1)
     out: dict[str, Any] = {
         "vehicle": args.vehicle,
-        "train_speed_kmh": list(steady.TABLE_SPEEDS_KMH),
+        "train_speed_kmh": list(speeds_kmh),
         "factor": [round(float(f), 4) for f in res.factor],
         "smallest_ratio": [float(x) for x in lo],
         "conditions": [c._asdict() for c in conditions],
@@ -475,7 +477,7 @@ def _steady_factor(args: argparse.Namespace) -> int:
         "yaws_deg": [math.degrees(y) for y in steady.YAWS_RAD],
     }
     rows = [(f"{v:.0f}", f"{f:.4f}", f"{x:.4f}", "raises D" if f > 1 else "-")
-            for v, f, x in zip(steady.TABLE_SPEEDS_KMH, res.factor, lo, strict=True)]
+            for v, f, x in zip(speeds_kmh, res.factor, lo, strict=True)]
     lines = [
         f"{args.vehicle}: steady multibody D / quasi-static D where the quasi-static D is "
         + " or ".join(f"{lv:g}" for lv in steady.LEVELS)
@@ -485,7 +487,7 @@ def _steady_factor(args: argparse.Namespace) -> int:
         "the predictor multiplies its ratio by the largest where it is above 1 (never lowering it)",
     ]
     if args.write:
-        path = _write_steady_section(args.vehicle, steady.TABLE_SPEEDS_KMH, res.factor, conditions)
+        path = _write_steady_section(args.vehicle, speeds_kmh, res.factor, conditions)
         lines.append(f"written to {path}")
         out["written"] = str(path)
     return emit(args, out, lines)
@@ -583,10 +585,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_vehicle(p, default="e233", bundled=True)
     add_ground(p)
     p.add_argument("--quick", action="store_true", help="3 x 2 parameter cases, 5 gusts, 3 speeds")
-    p.add_argument("--workers", type=integer(1, 256, "processes"), default=2, help="processes (default 2)")
     p.add_argument("--step-s", type=STEP_S, default=0.01, metavar="S",
                    help="step of the rosenbrock method [s], (0, 0.05] (default 0.01)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_pool_options(p)
     add_output_options(p, plot=_PLOT)
 
     p = command(
@@ -611,8 +612,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_vehicle(p, default="e233", bundled=True)
     p.add_argument("--write", action="store_true",
                    help="store the table in the vehicle file (its multibody_steady: section)")
-    p.add_argument("--workers", type=integer(1, 256, "processes"), default=2, help="processes (default 2)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_pool_options(p)
     add_output_options(p)
 
     p = command(

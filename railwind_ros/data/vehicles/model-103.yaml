@@ -97,3 +97,12 @@ multibody:
   irregularity_amplitude: {value: 0.175, unit: N, source: "identified: Appendix A / Fig. A3 procedure (bisection on the Table A2 amplitude 0.168 deg) on our 31-DOF model with the identified dampers above, `railwind identify --vehicle model-103`; paper's identified A_sl = 0.208 N in its model"}
   irregularity_frequency: {value: 1.986, unit: Hz, source: "identified: Appendix A / Fig. A3 procedure (bisection on the Table A2 period 0.503 s), `railwind identify --vehicle model-103`; paper's identified B_sl = 1.976 Hz"}
   irregularity_phase: {value: 3.338, unit: rad, source: "Ishihara et al., Appendix A (identified C_sl of Eq. A1 by matching the measured roll in the last period; the measured series is not available to us, so the paper's value is kept)"}
+
+# --- multibody_steady: written by `railwind steady-factor --write`; do not edit by hand ---
+# The predictor multiplies its ratio by this factor where it is above 1 (never lowering it):
+# our multibody's steady state lies above the quasi-static D at low speed (bump stops, flange
+# contact) and below it at high speed (the QSA's lateral vibration force F_V).
+multibody_steady:
+  source: "computed 2026-12-22 by `railwind steady-factor --vehicle model-103 --write` (railwind_ros/physics/mbs/steady.py): at each speed the largest steady multibody D over the quasi-static D where the latter is 0.9 or 0.95, over yaws 60, 90, 120 deg and tracks: flat R inf m cant 0 mm"
+  train_speed: {unit: km/h, values: [0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 65, 70, 75, 80]}
+  factor: {unit: "1", values: [1.0063, 1.0010, 0.9926, 0.9844, 0.9762, 0.9679, 0.9596, 0.9509, 0.9422, 0.9342, 0.9266, 0.9192, 0.9119, 0.9049, 0.8980, 0.8914, 0.8849]}

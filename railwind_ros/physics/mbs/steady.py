@@ -38,7 +38,8 @@ from railwind_ros.physics.params import ParameterError, load_yaml, to_si
 
 Array = NDArray[np.float64]
 
-#: Train speeds of the stored table [m/s]: every 5 km/h from 0 to 120 km/h (the E233's maximum).
+#: Train speeds of the stored table [km/h]: every 5 km/h from 0 to 120 km/h (the E233's maximum; a
+#: vehicle's table stops at its own maximum speed).
 TABLE_SPEEDS_KMH = tuple(float(v) for v in range(0, 125, 5))
 #: The multibody's creep model needs some speed: a train "at rest" is computed at this speed [m/s].
 LOWEST_SPEED_MPS = 0.5
@@ -129,6 +130,7 @@ def steady_ratios(vehicle_name: str, speed_mps: float, level: float, yaw_rad: fl
     """
     from scipy.optimize import brentq
 
+    from railwind_ros.physics.mbs.params import MbsError
     from railwind_ros.physics.qsa import wheel_unloading_in_wind
     from railwind_ros.physics.vehicle import load_vehicle
 
@@ -142,7 +144,12 @@ def steady_ratios(vehicle_name: str, speed_mps: float, level: float, yaw_rad: fl
 
     if qsa(0.0) >= level:  # the curve alone unloads the wheel this much: no wind to compare at
         return 0.0, qsa(0.0), math.nan
-    u = float(brentq(lambda x: qsa(x) - level, 0.0, 200.0, xtol=1e-5))
+    lo, hi = 0.0, 1.0
+    while qsa(hi) < level:  # the first doubling of the wind that reaches the level brackets it
+        lo, hi = hi, 2.0 * hi
+        if hi > 256.0:
+            raise MbsError(f"{vehicle_name}: no wind up to 256 m/s makes the quasi-static D {level:g}")
+    u = float(brentq(lambda x: qsa(x) - level, lo, hi, xtol=1e-5))
     return u, qsa(u), multibody_steady_ratio(vehicle_name, u, float(v[0]), yaw_rad, condition)
 
 
