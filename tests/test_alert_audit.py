@@ -65,3 +65,29 @@ def test_a_train_whose_only_alert_is_its_clear_is_a_fault() -> None:
     assert v.unwarned == ["B", "D"]  # B: cleared, no warning; D: reported, no alert at all
     assert v.trains["B"].final_state == "cleared, no warning" and v.trains["D"].final_state == "no alert"
     assert not v.ok and any("never warned" in p for p in v.problems())
+
+
+def test_the_resend_flag_tells_decisions_and_a_resend_that_changes_the_warning_is_a_fault() -> None:
+    def flagged(a: NS, resend: bool) -> NS:
+        a.resend = resend
+        return a
+
+    alerts = [
+        flagged(alert("A", T0 + 10, 1), False),
+        flagged(alert("A", T0 + 10, 1), True),  # a re-send
+        flagged(alert("A", T0 + 10, 1), False),  # the same content, decided again (publish_all): a decision
+        flagged(alert("B", T0 + 70, 2), True),  # a late recorder's first alert of B: the decision in force
+        flagged(alert("A", T0 + 120, cleared=True), False),
+        flagged(alert("B", T0 + 180, cleared=True), False),
+    ]
+    v = audit(alerts, REPORTS, RANGE)
+    assert v.ok, v.problems()
+    assert len(v.trains["A"].decisions) == 2 and len(v.trains["B"].decisions) == 1
+    assert v.unwarned == []
+    # a re-send that says something else than the warning it repeats
+    bad = [flagged(alert("A", T0 + 10, 1), False), flagged(alert("A", T0 + 10, 3), True),
+           flagged(alert("A", T0 + 120, cleared=True), False)]
+    v = audit(bad, REPORTS[:2], RANGE)
+    assert not v.ok and [a.level for a in v.false_resends] == [3]
+    assert "re-sends that change" in v.problems()[0]
+    assert v.trains["A"].worst.level == 1  # a re-send is not a decision, even a false one

@@ -196,6 +196,10 @@ def test_commuter_slice_every_passed_train_is_cleared_and_nothing_comes_back(tmp
         assert sum(1 for a in s.alerts if a.cleared) == 1, tid
     assert v.out_of_range == [], v.problems()
     assert v.ghost_fail_safes == []
+    # re-sends say so, and each repeats the warning in force (the audit's false_resends)
+    alerts = [a for s in v.trains.values() for a in s.alerts]
+    assert any(a.resend for a in alerts) and v.false_resends == []
+    assert not any(a.resend and a.cleared for a in alerts)
     # no passed train ever went fail-safe: the wind is good all along and every train was predicted in
     # time; only the trains still approaching when the slice ends go fail-safe (the feed stopped)
     fs = {tid: [a.reason for a in s.alerts if a.fail_safe] for tid, s in v.trains.items()}

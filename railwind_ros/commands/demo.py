@@ -272,7 +272,9 @@ def _run(args: argparse.Namespace) -> int:
           + ("" if lossless else f" (samples lost or late at x{args.rate:g} on this machine: try a lower --rate)"))
     print(f"  max 3-s gust at the car    {best.gust_3s_mps:.2f} m/s at {_fmt(stamp_to_s(best.header.stamp))}"
           f"   (offline batch Eq. B2 on the bag: {off_max:.2f} m/s at {_fmt(off_t)})")
-    print(f"  recorded alerts            {verdict.alerts}, all read back ({_fmt(lo)} .. {_fmt(hi)} UTC is the bag)")
+    resends = sum(1 for a in rec[ALERT_TOPIC] if getattr(a, "resend", False))
+    print(f"  recorded alerts            {verdict.alerts}, all read back ({_fmt(lo)} .. {_fmt(hi)} UTC is the bag): "
+          f"{verdict.alerts - resends} decisions and clears, {resends} re-sends")
     print(f"  trains                     {len(verdict.trains)} reported or alerted, {len(verdict.passed)} passed, "
           f"{sum(1 for s in verdict.trains.values() if s.cleared)} cleared; worst level per train: "
           + ", ".join(f"{LEVELS[k]} {sum(1 for w in worst.values() if w.level == k)}" for k in range(4)))

@@ -10,7 +10,14 @@ graph was given, and returns every train's final state and the faults an operato
 - a ghost fail-safe: a fail-safe alert of a train stamped after its ``passed`` report;
 - a reported train that never got a warning: its only alert is its clear ("cleared, no warning"),
   or it got no alert at all. Every reported train must be warned (predicted or fail-safe) before
-  it is cleared: a clear alone tells the operator nothing about the wind the train met.
+  it is cleared: a clear alone tells the operator nothing about the wind the train met;
+- a false re-send: an alert flagged ``resend`` that does not repeat the train's alert before it
+  (a consumer that skips re-sends would miss a decision).
+
+A decision is an alert that is neither a re-send nor the clear: with the ``resend`` flag, what it
+says; in a recording made before the flag existed, an alert equal to the one before it (stamp
+included) is taken as a re-send. A train's first alert in a recording counts as a decision even when
+it is a re-send (a recorder that joined late saw the decision in force only as its re-send).
 
 Alerts are anything with the ``WheelUnloadingWarning`` fields (messages or rosbags objects).
 """
@@ -44,12 +51,14 @@ class TrainStory:
 
     @property
     def decisions(self) -> list[Any]:
-        """Alerts that are not re-sends (a re-send repeats the alert before it, stamp included) nor the clear."""
+        """Alerts that are neither re-sends nor the clear (module docstring)."""
         out: list[Any] = []
         for a in self.alerts:
             if a.cleared:
                 continue
-            if out and _same(out[-1], a):
+            flag = getattr(a, "resend", None)
+            # a recording that starts late may hold only a re-send: then it is all we know of the decision
+            if out and (flag is True or (flag is None and _same(out[-1], a))):
                 continue
             out.append(a)
         return out
@@ -100,6 +109,7 @@ class Audit:
     passed_not_cleared: list[str]
     ghost_fail_safes: list[Any]
     unwarned: list[str] = field(default_factory=list)
+    false_resends: list[Any] = field(default_factory=list)
 
     @property
     def passed(self) -> list[str]:
@@ -108,7 +118,7 @@ class Audit:
     @property
     def ok(self) -> bool:
         return not (self.out_of_range or self.after_clear or self.passed_not_cleared or self.ghost_fail_safes
-                    or self.unwarned)
+                    or self.unwarned or self.false_resends)
 
     def by_final_state(self) -> dict[str, list[str]]:
         out: dict[str, list[str]] = {}
@@ -137,6 +147,9 @@ class Audit:
         if self.unwarned:
             p.append(f"{len(self.unwarned)} reported trains never warned before their clear (or at all): "
                      f"{', '.join(self.unwarned[:10])}")
+        if self.false_resends:
+            p.append(f"{len(self.false_resends)} alerts flagged as re-sends that change the train's warning "
+                     f"(first: {self.false_resends[0].train_id})")
         return p
 
 
@@ -158,13 +171,15 @@ def audit(
         elif s.reported_s is None:
             s.reported_s = _t(r)
     lo, hi = t_range
-    out_of_range, after_clear, ghosts = [], [], []
+    out_of_range, after_clear, ghosts, false_resends = [], [], [], []
     n = 0
     for a in alerts:
         n += 1
         s = trains.setdefault(a.train_id, TrainStory(a.train_id))
         if s.cleared:
             after_clear.append(a)
+        if getattr(a, "resend", False) and s.alerts and not _same(s.alerts[-1], a):
+            false_resends.append(a)
         s.alerts.append(a)
         t = _t(a)
         if not (lo - slack_s <= t <= hi + slack_s):
@@ -176,4 +191,4 @@ def audit(
                          if s.passed_s is not None and s.reported_s is not None and not s.cleared)
     seen = {t: s for t, s in trains.items() if s.alerts or s.reported_s is not None}
     unwarned = sorted(t for t, s in seen.items() if s.reported_s is not None and s.final is None)
-    return Audit(seen, n, t_range, out_of_range, after_clear, not_cleared, ghosts, unwarned)
+    return Audit(seen, n, t_range, out_of_range, after_clear, not_cleared, ghosts, unwarned, false_resends)

@@ -5,7 +5,8 @@ policy of the ``policy`` parameter (a bundled name — ``railwind``, ``jr-east-2
 :mod:`railwind_ros.monitoring.policy`). Publishes ``railwind_msgs/WheelUnloadingWarning`` on ``/railwind/alerts``
 (reliable + transient-local: a console that joins late still gets the current warnings) whenever a
 train's warning changes, and re-sends every active train's warning once a second (a re-send carries
-the stamp of the decision it repeats).
+the stamp of the decision it repeats, and ``resend = True``, so a consumer counts decisions without
+comparing messages).
 
 Lifecycle (:mod:`railwind_ros.monitoring.lifecycle`). A train is active from its report until its ``passed``
 report or until its expected passage is over by ``clear_margin_s`` (data time); then one final
@@ -177,7 +178,7 @@ class WarningNode(Node):
         for site_id, t in latest.items():
             self._lc(site_id).observe(t, now, passes=False)
         for key in list(self._trains):
-            self._send(key)  # re-send: the decision in force, with its own stamp
+            self._send(key, resend=True)  # the decision in force, with its own stamp: published before the restart
         return len(self._trains)
 
     # --- inputs ---------------------------------------------------------------------------------
@@ -262,7 +263,7 @@ class WarningNode(Node):
         else:
             self._journal_hold(key, lazy_data_s=a.t_s)
 
-    def _send(self, key: Key, *, journal: bool = False, cleared: bool = False) -> None:
+    def _send(self, key: Key, *, journal: bool = False, cleared: bool = False, resend: bool = False) -> None:
         tr = self._trains[key]
         d = tr.decision
         life = self._active(key)
@@ -291,6 +292,7 @@ class WarningNode(Node):
             set_stamp(life.arrival_s, m.arrival)
         if journal:
             self._journal_write(m, life, tr)
+        m.resend = resend
         tr.sent = m
         self._pub.publish(m)
         if journal:
@@ -402,7 +404,8 @@ class WarningNode(Node):
         if self._ticks % round(RESEND_S / WATCHDOG_S) == 0:
             for tr in self._trains.values():
                 if tr.sent is not None:
-                    self._pub.publish(tr.sent)  # a re-send: the same message, its decision's stamp
+                    tr.sent.resend = True  # the same message, its decision's stamp
+                    self._pub.publish(tr.sent)
 
     def _diagnostics(self) -> list[object]:
         live = [tr.decision for tr in self._trains.values() if tr.decision is not None]

@@ -21,6 +21,8 @@ string policy                         # name of the warning policy that decided
 
 # Train lifecycle and hold (railwind_ros/lifecycle.py). All stamps are data time, like header.stamp.
 bool cleared                          # final alert of this train at this site: it has passed; nothing follows
+bool resend                           # true: repeats the train's warning in force unchanged, stamp included
+                                      # (every second, and after a restart of the warning node); false: a decision
 builtin_interfaces/Time level_since   # since when this level is in force
 builtin_interfaces/Time held_until    # until when the hold keeps the level after the wind dropped; zero: no hold
 float64 train_speed_mps               # the train's reported speed [m/s]; NaN: unknown
