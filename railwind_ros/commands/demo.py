@@ -324,9 +324,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--bag", default=str(DEFAULT_BAG), help="bag to replay (default: %(default)s)")
     p.add_argument("--site", default="field-test", help="the bag's site file (default: %(default)s)")
-    p.add_argument("--rate", type=RATE, default=100.0,
-                   help="replay speed, x real time (default: %(default)s: lossless on the 2-core machines measured; "
-                        "x200 was on one and lost readings on a slower one, see README)")
+    p.add_argument("--rate", type=RATE, default=50.0,
+                   help="replay speed, x real time (default: %(default)s: lossless on every 2-core machine measured; "
+                        "x100 and x200 were lossless on faster ones and lost readings on slower ones, see README)")
     p.add_argument("--separate-processes", action="store_true",
                    help="run ingest, gust and predictor as separate processes joined by DDS (two hops more per "
                         "reading: lossless at x100, not at x200 on a 2-core machine) instead of one wayside process")
