@@ -21,6 +21,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from railwind_ros.errors import RailwindError
 
 if TYPE_CHECKING:
+    from collections.abc import Iterable
+
     from rosbags.typesys.store import Typestore
 
 PACKAGE = "railwind_msgs"
@@ -71,6 +73,45 @@ def typestore() -> Typestore:
     """Return the ROS 2 Jazzy typestore with railwind_msgs registered (built once, cached)."""
     store = get_typestore(Stores.ROS2_JAZZY)
     store.register(railwind_types())
+    return store
+
+
+def bag_typestore(connections: Iterable[Any]) -> Typestore:
+    """The typestore to read a bag's messages with: :func:`typestore`, unless the bag embeds a
+    definition of a railwind type that differs from ours (a recording made by an older railwind,
+    before a field was added); then a store holding the bag's own definitions of those types, so
+    the recording reads as it was written (the newer fields absent: read them with ``getattr``).
+
+    ``connections``: the bag's rosbags connections (their ``msgdef`` holds the definitions).
+    """
+    ours = typestore()
+    theirs: dict[str, Any] = {}
+    for c in connections:
+        text = getattr(getattr(c, "msgdef", None), "data", None)
+        if not (isinstance(text, str) and text and str(c.msgtype).startswith(f"{PACKAGE}/")):
+            continue
+        try:
+            types = get_types_from_msg(text, c.msgtype)
+        except Exception:  # an unreadable embedded definition: read with ours, as before
+            continue
+        for name, definition in types.items():
+            if name.startswith(f"{PACKAGE}/") and ours.fielddefs.get(name) != definition:
+                theirs[name] = definition
+    if not theirs:
+        return ours
+    return _store_with(tuple(sorted((k, repr(v)) for k, v in theirs.items())), theirs)
+
+
+_with_cache: dict[tuple[tuple[str, str], ...], Typestore] = {}
+
+
+def _store_with(key: tuple[tuple[str, str], ...], theirs: dict[str, Any]) -> Typestore:
+    store = _with_cache.get(key)
+    if store is None:
+        store = get_typestore(Stores.ROS2_JAZZY)
+        store.register(theirs)
+        store.register({k: v for k, v in railwind_types().items() if k not in theirs})
+        _with_cache[key] = store
     return store
 
 

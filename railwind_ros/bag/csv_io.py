@@ -397,10 +397,10 @@ def bag_to_csv(
     from rosbags.typesys import get_types_from_msg
 
     from railwind_ros.bag.player import open_bag
-    from railwind_ros.typestore import typestore
+    from railwind_ros.typestore import bag_typestore
 
-    store = typestore()
     with open_bag(bag) as b:
+        store = bag_typestore(b.connections)  # a recording of an older railwind reads as it was written
         topics = sorted({c.topic for c in b.connections})
         if topic is None:
             if len(topics) != 1:

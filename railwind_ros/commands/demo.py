@@ -86,11 +86,11 @@ def offline_gust(bag: Path, site_file: str = "field-test") -> tuple[float, float
 def read_topics(bag: Path, topics: set[str]) -> dict[str, list[object]]:
     """Every message of ``topics`` in a bag, deserialized, in recorded order."""
     from railwind_ros.bag.player import open_reader
-    from railwind_ros.typestore import typestore
+    from railwind_ros.typestore import bag_typestore
 
-    store = typestore()
     got: dict[str, list[object]] = {t: [] for t in topics}
     reader = open_reader(bag)
+    store = bag_typestore(reader.connections)  # a recording of an older railwind reads as it was written
     try:
         for conn, _, raw in reader.messages():
             if conn.topic in topics:

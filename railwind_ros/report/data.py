@@ -101,10 +101,10 @@ class Run:
 
 def _messages(bag: Path, topics: set[str] | None = None) -> Any:
     from railwind_ros.bag.player import open_reader
-    from railwind_ros.typestore import typestore
+    from railwind_ros.typestore import bag_typestore
 
-    store = typestore()
     reader = open_reader(bag)
+    store = bag_typestore(reader.connections)  # a recording of an older railwind reads as it was written
     try:
         for conn, _t, raw in reader.messages():
             if topics is not None and conn.topic not in topics:
