@@ -271,7 +271,7 @@ class Predictor:
         else:
             d_static, daf = self._ratio(vehicle_type, wind_mps, beta_w_up_rad, direction, np.array([train_speed_mps]))
         steady = steady_factor(vehicle_type)
-        kappa = float(steady.at(train_speed_mps)) if steady is not None else 1.0
+        kappa = steady.at_speed(train_speed_mps) if steady is not None else 1.0
         d_dyn = d_static * daf * kappa
         safe = math.nan
         if d_dyn[0] >= self.safe_speed_from * self.limit:

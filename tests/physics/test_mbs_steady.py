@@ -18,6 +18,8 @@ def test_the_factor_never_lowers_a_ratio_and_is_linear_between_table_speeds() ->
     assert f.at(10.0) == pytest.approx(1.02)
     assert f.at(20.0) == pytest.approx(1.0) and f.at(50.0) == pytest.approx(1.0)  # 0.95: never below 1
     assert np.allclose(f.at(np.array([0.0, 12.0, 99.0])), [1.06, 1.006, 1.0])
+    for v in (-1.0, 0.0, 3.3, 10.0, 12.0, 19.99, 20.0, 50.0):  # the plain-float form is the same function
+        assert f.at_speed(v) == pytest.approx(float(f.at(max(v, 0.0))), rel=1e-12)
 
 
 @pytest.mark.parametrize(("speeds", "factor"), [([0.0], [1.0]), ([1.0, 2.0], [1.0, 1.0]), ([0.0, 0.0], [1.0, 1.0]),

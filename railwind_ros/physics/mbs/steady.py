@@ -26,6 +26,7 @@ and ``tests/physics/test_mbs_steady.py`` fails if the stored values fall below a
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -84,6 +85,22 @@ class SteadyFactor:
             raise ParameterError("steady factor: factors must be positive numbers")
         object.__setattr__(self, "speeds_mps", v)
         object.__setattr__(self, "factor", f)
+        object.__setattr__(self, "_v", tuple(float(x) for x in v))
+        object.__setattr__(self, "_f", tuple(float(x) for x in f))
+
+    def at_speed(self, speed_mps: float) -> float:
+        """:meth:`at` for one speed in plain floats (the predictor's per-prediction call: about
+        1 us against 10 us for numpy on a scalar)."""
+        v: tuple[float, ...] = self._v  # type: ignore[attr-defined]
+        f: tuple[float, ...] = self._f  # type: ignore[attr-defined]
+        if speed_mps >= v[-1]:
+            x = f[-1]
+        elif speed_mps <= v[0]:
+            x = f[0]
+        else:
+            i = bisect.bisect_right(v, speed_mps) - 1
+            x = f[i] + (f[i + 1] - f[i]) * (speed_mps - v[i]) / (v[i + 1] - v[i])
+        return x if x > 1.0 else 1.0
 
     def at(self, speed_mps: Any) -> Array:
         """The factor at these train speeds, at least 1: linear between table speeds (the factor is
