@@ -452,7 +452,12 @@ def _steady_factor(args: argparse.Namespace) -> int:
     from railwind_ros.commands._output import table
     from railwind_ros.data import data_path
     from railwind_ros.physics.mbs import steady
+    from railwind_ros.physics.vehicle import available_vehicles
 
+    if args.vehicle not in available_vehicles():
+        print(f"railwind steady-factor: unknown vehicle {args.vehicle!r} (bundled: {', '.join(available_vehicles())})",
+              file=sys.stderr)
+        return 2
     conditions = [c for c in steady.CONDITIONS if data_path("aero", f"{args.vehicle}-{c.ground}.yaml").is_file()]
     if not conditions:
         print(f"railwind steady-factor: {args.vehicle} has no aerodynamic table for any of the grounds "
